@@ -1,0 +1,466 @@
+//! Reliable depth at a trunk pixel: the paper's Algorithm 2 and a robust mask median.
+//!
+//! **Paper, Algorithm 2** ([`window_mean`]): a square window around pixel (x, y) grows by
+//! `nPixels` per iteration (half-width `i·nPixels`, clipped to the image) until the mean of the
+//! valid depths inside it is defined, or the window covers the whole image. Two deliberate
+//! readings, both documented in `docs/`: the first window is always evaluated (the paper's
+//! `while` test, read literally, skips a 1×1 image), and the window is grown incrementally (only
+//! the newly covered ring is read), which gives the same mean up to summation order (the sum
+//! is kept in `f64`).
+//!
+//! **Robust** ([`mask_median`], [`window_median`]): the median of the valid depths *inside the
+//! trunk's instance mask* — at a trunk's edge a window mixes trunk and background and its mean
+//! is a depth where nothing is. Without a mask, or with no valid depth in it, the window grows as
+//! in Algorithm 2 but only to `max_half_window_px`, and its median is taken. At most
+//! [`MAX_MEDIAN_SAMPLES`] samples are kept, taken with a fixed stride, so the estimate needs no
+//! heap and is deterministic.
+//!
+//! Invalid depth is NaN, ±∞, 0 or outside the sensor's [`DepthRange`]. Depth buffers are
+//! borrowed, row-major, `width·height` long: metres as `f32` (REP 118 32FC1) or raw `u16` with a
+//! scale in metres per unit (16UC1 = millimetres, scale 0.001; TUM RGB-D: 1/5000). After a
+//! constructor returned `Ok`, no function here panics on any pixel, mask or range.
+
+use crate::config::{DepthConfig, DepthRange, MAX_MEDIAN_SAMPLES, Method};
+
+/// Errors of depth estimation; all are input errors except [`DepthError::NoValidDepth`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum DepthError {
+    /// Width or height was zero.
+    ZeroSize,
+    /// The buffer length was not `width·height`.
+    LengthMismatch {
+        /// `width·height`.
+        expected: usize,
+        /// The buffer's length.
+        actual: usize,
+    },
+    /// The raw-depth scale was not finite and positive.
+    BadScale,
+    /// The pixel (or the whole region of interest) lies outside the image.
+    PixelOutside,
+    /// The mask's size differs from the depth image's.
+    MaskSizeMismatch,
+    /// No window up to the size limit held enough valid depth.
+    NoValidDepth,
+}
+
+impl core::fmt::Display for DepthError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::ZeroSize => f.write_str("depth image has zero width or height"),
+            Self::LengthMismatch { expected, actual } => {
+                write!(
+                    f,
+                    "depth buffer has {actual} samples, expected width*height = {expected}"
+                )
+            }
+            Self::BadScale => {
+                f.write_str("depth scale must be finite and positive (metres per unit)")
+            }
+            Self::PixelOutside => f.write_str("pixel lies outside the depth image"),
+            Self::MaskSizeMismatch => f.write_str("mask size differs from depth image size"),
+            Self::NoValidDepth => f.write_str("no valid depth near the pixel"),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Samples<'a> {
+    Metres(&'a [f32]),
+    Raw {
+        data: &'a [u16],
+        metres_per_unit: f32,
+    },
+}
+
+/// A borrowed, row-major depth image.
+#[derive(Clone, Copy, Debug)]
+pub struct DepthImage<'a> {
+    samples: Samples<'a>,
+    width: u32,
+    height: u32,
+}
+
+/// A borrowed, row-major instance mask of the depth image's size; non-zero = trunk.
+#[derive(Clone, Copy, Debug)]
+pub struct Mask<'a> {
+    data: &'a [u8],
+    width: u32,
+    height: u32,
+}
+
+/// An inclusive pixel rectangle: columns `x0..=x1`, rows `y0..=y1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct PixelRect {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// Last column (inclusive).
+    pub x1: u32,
+    /// Last row (inclusive).
+    pub y1: u32,
+}
+
+/// A depth estimate and what it rests on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct DepthSample {
+    /// The depth, metres along the optical axis.
+    pub z_m: f32,
+    /// Valid pixels the estimate used, pixels.
+    pub support_px: u32,
+    /// Half-width of the final window, pixels (0 for a mask estimate).
+    pub half_window_px: u32,
+}
+
+fn check_len(len: usize, width: u32, height: u32) -> Result<(), DepthError> {
+    if width == 0 || height == 0 {
+        return Err(DepthError::ZeroSize);
+    }
+    let expected = (width as usize).saturating_mul(height as usize);
+    if len != expected {
+        return Err(DepthError::LengthMismatch {
+            expected,
+            actual: len,
+        });
+    }
+    Ok(())
+}
+
+impl<'a> DepthImage<'a> {
+    /// A depth image in metres (`f32`; NaN or 0 = no return).
+    pub fn metres(data: &'a [f32], width: u32, height: u32) -> Result<Self, DepthError> {
+        check_len(data.len(), width, height)?;
+        Ok(Self {
+            samples: Samples::Metres(data),
+            width,
+            height,
+        })
+    }
+
+    /// A raw depth image (`u16`, 0 = no return) with `metres_per_unit` (0.001 for millimetres).
+    pub fn raw(
+        data: &'a [u16],
+        width: u32,
+        height: u32,
+        metres_per_unit: f32,
+    ) -> Result<Self, DepthError> {
+        check_len(data.len(), width, height)?;
+        if !(metres_per_unit.is_finite() && metres_per_unit > 0.0) {
+            return Err(DepthError::BadScale);
+        }
+        Ok(Self {
+            samples: Samples::Raw {
+                data,
+                metres_per_unit,
+            },
+            width,
+            height,
+        })
+    }
+
+    /// Width, pixels.
+    pub const fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub const fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The depth at (`x`, `y`) in metres, as stored (NaN if off the image; may be invalid).
+    pub fn metres_at(&self, x: u32, y: u32) -> f32 {
+        if x >= self.width || y >= self.height {
+            return f32::NAN;
+        }
+        let i = y as usize * self.width as usize + x as usize;
+        match self.samples {
+            Samples::Metres(d) => d.get(i).copied().unwrap_or(f32::NAN),
+            Samples::Raw {
+                data,
+                metres_per_unit,
+            } => data
+                .get(i)
+                .map_or(f32::NAN, |&r| r as f32 * metres_per_unit),
+        }
+    }
+
+    /// Calls `f` with the depth (metres, possibly invalid) of every pixel of row `y`, columns
+    /// `x0..=x1`, skipping pixels whose `mask` entry (same columns) is 0. Out-of-range parts
+    /// are skipped.
+    fn visit_row(
+        &self,
+        y: u32,
+        x0: u32,
+        x1: u32,
+        mask: Option<&Mask<'_>>,
+        f: &mut impl FnMut(f32),
+    ) {
+        if y >= self.height || x0 > x1 || x0 >= self.width {
+            return;
+        }
+        let x1 = x1.min(self.width - 1);
+        let start = y as usize * self.width as usize + x0 as usize;
+        let end = start + (x1 - x0) as usize + 1;
+        let mask_row = mask.and_then(|m| m.data.get(start..end));
+        if mask.is_some() && mask_row.is_none() {
+            return;
+        }
+        let mut keep = mask_row.into_iter().flatten().map(|&m| m != 0);
+        let mut visit = |z: f32| {
+            if mask_row.is_none() || keep.next().unwrap_or(false) {
+                f(z)
+            }
+        };
+        match self.samples {
+            Samples::Metres(d) => d
+                .get(start..end)
+                .into_iter()
+                .flatten()
+                .for_each(|&z| visit(z)),
+            Samples::Raw {
+                data,
+                metres_per_unit,
+            } => data
+                .get(start..end)
+                .into_iter()
+                .flatten()
+                .for_each(|&r| visit(r as f32 * metres_per_unit)),
+        }
+    }
+
+    /// Visits every pixel of `rect` (rows top to bottom), masked as in `visit_row`.
+    fn visit_rect(&self, rect: PixelRect, mask: Option<&Mask<'_>>, f: &mut impl FnMut(f32)) {
+        for y in rect.y0..=rect.y1 {
+            self.visit_row(y, rect.x0, rect.x1, mask, f);
+        }
+    }
+
+    /// Visits the pixels of `new` that are not in `old` (`old ⊆ new`), in row order.
+    fn visit_ring(&self, old: Option<PixelRect>, new: PixelRect, f: &mut impl FnMut(f32)) {
+        let Some(old) = old else {
+            return self.visit_rect(new, None, f);
+        };
+        for y in new.y0..=new.y1 {
+            if (old.y0..=old.y1).contains(&y) {
+                if new.x0 < old.x0 {
+                    self.visit_row(y, new.x0, old.x0 - 1, None, f);
+                }
+                if new.x1 > old.x1 {
+                    self.visit_row(y, old.x1 + 1, new.x1, None, f);
+                }
+            } else {
+                self.visit_row(y, new.x0, new.x1, None, f);
+            }
+        }
+    }
+
+    /// The square window of half-width `half` around (`x`, `y`), clipped to the image.
+    fn window(&self, x: u32, y: u32, half: u32) -> PixelRect {
+        PixelRect {
+            x0: x.saturating_sub(half),
+            y0: y.saturating_sub(half),
+            x1: x.saturating_add(half).min(self.width - 1),
+            y1: y.saturating_add(half).min(self.height - 1),
+        }
+    }
+
+    fn covers_image(&self, r: PixelRect) -> bool {
+        r.x0 == 0 && r.y0 == 0 && r.x1 == self.width - 1 && r.y1 == self.height - 1
+    }
+}
+
+impl<'a> Mask<'a> {
+    /// A mask of `width` × `height` pixels (non-zero = inside the instance).
+    pub fn new(data: &'a [u8], width: u32, height: u32) -> Result<Self, DepthError> {
+        check_len(data.len(), width, height)?;
+        Ok(Self {
+            data,
+            width,
+            height,
+        })
+    }
+}
+
+/// Grows the window of Algorithm 2 around (`x`, `y`) by `cfg.n_pixels` per step and returns
+/// the final window, its half-width and its valid-pixel count: stops when
+/// `cfg.min_support_px` valid pixels are in it, when it covers the image, or after the window
+/// of half-width ≥ `cfg.max_half_window_px` was read. `cfg.method` is not looked at.
+fn grow(
+    img: &DepthImage<'_>,
+    x: u32,
+    y: u32,
+    cfg: &DepthConfig,
+    mut on_valid: impl FnMut(f32),
+) -> Result<(PixelRect, u32, u32), DepthError> {
+    if x >= img.width || y >= img.height {
+        return Err(DepthError::PixelOutside);
+    }
+    let (max_half, min_support, range) = (cfg.max_half_window_px, cfg.min_support_px, &cfg.range);
+    let step = cfg.n_pixels.max(1);
+    let mut count = 0u32;
+    let mut old: Option<PixelRect> = None;
+    let mut i = 1u32;
+    loop {
+        let half = i.saturating_mul(step).min(max_half.max(1));
+        let rect = img.window(x, y, half);
+        img.visit_ring(old, rect, &mut |z| {
+            if range.accepts(z) {
+                count = count.saturating_add(1);
+                on_valid(z);
+            }
+        });
+        if count >= min_support.max(1) {
+            return Ok((rect, half, count));
+        }
+        if img.covers_image(rect) || half >= max_half {
+            return Err(DepthError::NoValidDepth);
+        }
+        old = Some(rect);
+        i = i.saturating_add(1);
+    }
+}
+
+/// The paper's Algorithm 2: mean of the valid depths in a window grown by `cfg.n_pixels` per
+/// step around pixel (`x`, `y`) (column, row). `cfg.max_half_window_px` caps the half-width
+/// (`u32::MAX` = the paper: grow until the whole image is covered); `cfg.min_support_px` is
+/// the number of valid pixels needed (paper: 1); validity is `cfg.range`. `cfg.method` is not
+/// looked at.
+pub fn window_mean(
+    img: &DepthImage<'_>,
+    x: u32,
+    y: u32,
+    cfg: &DepthConfig,
+) -> Result<DepthSample, DepthError> {
+    let mut sum = 0.0f64;
+    let (_, half, count) = grow(img, x, y, cfg, |z| sum += z as f64)?;
+    Ok(DepthSample {
+        z_m: (sum / count as f64) as f32,
+        support_px: count,
+        half_window_px: half,
+    })
+}
+
+/// Median of the valid depths in a window grown as in Algorithm 2 (robust variant without a
+/// mask). Arguments as for [`window_mean`].
+pub fn window_median(
+    img: &DepthImage<'_>,
+    x: u32,
+    y: u32,
+    cfg: &DepthConfig,
+) -> Result<DepthSample, DepthError> {
+    let (rect, half, count) = grow(img, x, y, cfg, |_| {})?;
+    let z = median_of(img, rect, None, &cfg.range, count).ok_or(DepthError::NoValidDepth)?;
+    Ok(DepthSample {
+        z_m: z,
+        support_px: count,
+        half_window_px: half,
+    })
+}
+
+/// Median of the valid depths (`cfg.range`) inside `mask` within `roi` (the instance's bounding
+/// box; clipped to the image). Needs at least `cfg.min_support_px` valid pixels.
+pub fn mask_median(
+    img: &DepthImage<'_>,
+    mask: &Mask<'_>,
+    roi: PixelRect,
+    cfg: &DepthConfig,
+) -> Result<DepthSample, DepthError> {
+    let (min_support, range) = (cfg.min_support_px, &cfg.range);
+    if mask.width != img.width || mask.height != img.height {
+        return Err(DepthError::MaskSizeMismatch);
+    }
+    if roi.x0 > roi.x1 || roi.y0 > roi.y1 || roi.x0 >= img.width || roi.y0 >= img.height {
+        return Err(DepthError::PixelOutside);
+    }
+    let roi = PixelRect {
+        x1: roi.x1.min(img.width - 1),
+        y1: roi.y1.min(img.height - 1),
+        ..roi
+    };
+    let mut count = 0u32;
+    img.visit_rect(roi, Some(mask), &mut |z| {
+        if range.accepts(z) {
+            count = count.saturating_add(1);
+        }
+    });
+    if count < min_support.max(1) {
+        return Err(DepthError::NoValidDepth);
+    }
+    let z = median_of(img, roi, Some(mask), range, count).ok_or(DepthError::NoValidDepth)?;
+    Ok(DepthSample {
+        z_m: z,
+        support_px: count,
+        half_window_px: 0,
+    })
+}
+
+/// Median of the valid depths of `rect` (masked), of which there are `count`, using at most
+/// [`MAX_MEDIAN_SAMPLES`] taken with stride `ceil(count / MAX_MEDIAN_SAMPLES)`.
+fn median_of(
+    img: &DepthImage<'_>,
+    rect: PixelRect,
+    mask: Option<&Mask<'_>>,
+    range: &DepthRange,
+    count: u32,
+) -> Option<f32> {
+    let stride = (count as usize).div_ceil(MAX_MEDIAN_SAMPLES).max(1);
+    let mut buf = [0.0f32; MAX_MEDIAN_SAMPLES];
+    let (mut n, mut seen) = (0usize, 0usize);
+    img.visit_rect(rect, mask, &mut |z| {
+        if range.accepts(z) {
+            if seen % stride == 0
+                && let Some(slot) = buf.get_mut(n)
+            {
+                *slot = z;
+                n += 1;
+            }
+            seen += 1;
+        }
+    });
+    let samples = buf.get_mut(..n)?;
+    if samples.is_empty() {
+        return None;
+    }
+    samples.sort_unstable_by(f32::total_cmp);
+    let mid = samples.len() / 2;
+    let hi = *samples.get(mid)?;
+    if samples.len() % 2 == 1 {
+        Some(hi)
+    } else {
+        let lo = *samples.get(mid - 1)?;
+        Some(lo + (hi - lo) * 0.5)
+    }
+}
+
+/// Reliable depth at pixel (`x`, `y`) as configured: `Paper` runs Algorithm 2
+/// ([`window_mean`]); `Robust` takes the mask median when an instance mask and its bounding box
+/// are given and hold enough valid depth, and the capped window median otherwise.
+pub fn reliable_depth(
+    img: &DepthImage<'_>,
+    x: u32,
+    y: u32,
+    instance: Option<(&Mask<'_>, PixelRect)>,
+    cfg: &DepthConfig,
+) -> Result<DepthSample, DepthError> {
+    match cfg.method {
+        Method::Paper => window_mean(img, x, y, cfg),
+        Method::Robust => {
+            if let Some((mask, roi)) = instance {
+                match mask_median(img, mask, roi, cfg) {
+                    Err(DepthError::NoValidDepth) => {}
+                    other => return other,
+                }
+            }
+            window_median(img, x, y, cfg)
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "depth_tests.rs"]
+mod tests;

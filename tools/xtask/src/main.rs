@@ -1,0 +1,293 @@
+//! `cargo xtask`: the project's automation, one command per job (pattern: RTIC's xtask,
+//! smoltcp's `ci.sh`).
+//!
+//! - `cargo xtask ci`: everything CI checks, in order: format, clippy `-D warnings` on all
+//!   targets, rustdoc `-D warnings` of the no_std crates, the workspace tests, the
+//!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
+//!   defmt build), and a run of `vinepilot demo`. Every step runs even if an earlier one failed;
+//!   the summary lists each with its time, and the exit code is 1 if any failed.
+//! - `cargo xtask bench`: the criterion benchmarks (numbers go to `docs/performance.md`).
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::Instant;
+
+/// The firmware target the no_std crates must build for.
+const THUMB: &str = "thumbv7em-none-eabihf";
+
+struct Step {
+    name: &'static str,
+    args: Vec<String>,
+    env: Vec<(&'static str, &'static str)>,
+    hint: &'static str,
+}
+
+fn step(name: &'static str, args: &[&'static str]) -> Step {
+    Step {
+        name,
+        args: args.iter().map(|a| a.to_string()).collect(),
+        env: Vec::new(),
+        hint: "",
+    }
+}
+
+fn ci_steps() -> Vec<Step> {
+    let thumb_hint = "is the target installed? run `rustup target add thumbv7em-none-eabihf`";
+    vec![
+        step("fmt", &["fmt", "--all", "--", "--check"]),
+        step(
+            "clippy",
+            &[
+                "clippy",
+                "--workspace",
+                "--all-targets",
+                "--locked",
+                "--",
+                "-D",
+                "warnings",
+            ],
+        ),
+        Step {
+            env: vec![("RUSTDOCFLAGS", "-D warnings")],
+            ..step(
+                "rustdoc",
+                &[
+                    "doc",
+                    "--no-deps",
+                    "--locked",
+                    "-p",
+                    "vinepilot-core",
+                    "-p",
+                    "vinepilot-hal",
+                ],
+            )
+        },
+        step("test", &["test", "--workspace", "--locked"]),
+        Step {
+            hint: thumb_hint,
+            ..step(
+                "thumb",
+                &[
+                    "build",
+                    "--locked",
+                    "-p",
+                    "vinepilot-core",
+                    "-p",
+                    "vinepilot-hal",
+                    "--target",
+                    THUMB,
+                ],
+            )
+        },
+        Step {
+            hint: thumb_hint,
+            ..step(
+                "thumb+defmt",
+                &[
+                    "build",
+                    "--locked",
+                    "-p",
+                    "vinepilot-core",
+                    "-p",
+                    "vinepilot-hal",
+                    "--target",
+                    THUMB,
+                    "--features",
+                    "vinepilot-core/defmt,vinepilot-hal/defmt",
+                ],
+            )
+        },
+        Step {
+            hint: thumb_hint,
+            ..step(
+                "clippy thumb+defmt",
+                &[
+                    "clippy",
+                    "--locked",
+                    "-p",
+                    "vinepilot-core",
+                    "-p",
+                    "vinepilot-hal",
+                    "--target",
+                    THUMB,
+                    "--features",
+                    "vinepilot-core/defmt,vinepilot-hal/defmt",
+                    "--",
+                    "-D",
+                    "warnings",
+                ],
+            )
+        },
+        step(
+            "demo",
+            &[
+                "run",
+                "--locked",
+                "--quiet",
+                "-p",
+                "vinepilot",
+                "--",
+                "demo",
+            ],
+        ),
+    ]
+}
+
+/// Test counts read from libtest's `test result:` lines.
+#[derive(Default, Clone, Copy)]
+struct Counts {
+    passed: u64,
+    failed: u64,
+}
+
+impl Counts {
+    /// Adds the counts of one `test result: ok. 12 passed; 0 failed; ...` line.
+    fn add_line(&mut self, line: &str) {
+        let Some(rest) = line.trim().strip_prefix("test result: ") else {
+            return;
+        };
+        for part in rest.split(';') {
+            let mut words = part.split_whitespace().rev();
+            let (Some(kind), Some(n)) = (words.next(), words.next()) else {
+                continue;
+            };
+            let Ok(n) = n.parse::<u64>() else { continue };
+            match kind {
+                "passed" => self.passed += n,
+                "failed" => self.failed += n,
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Runs one step, echoing its output; returns success and the test counts it printed.
+fn run(s: &Step) -> (bool, Counts) {
+    println!("\n==> cargo {}", s.args.join(" "));
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.args(&s.args).stdout(Stdio::piped());
+    for (k, v) in &s.env {
+        cmd.env(k, v);
+    }
+    let mut counts = Counts::default();
+    let status = cmd.spawn().and_then(|mut child| {
+        if let Some(out) = child.stdout.take() {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                println!("{line}");
+                counts.add_line(&line);
+            }
+        }
+        child.wait()
+    });
+    let ok = match status {
+        Ok(st) if st.success() => true,
+        Ok(st) => {
+            eprintln!("xtask: step `{}` failed ({st})", s.name);
+            if !s.hint.is_empty() {
+                eprintln!("xtask: hint: {}", s.hint);
+            }
+            false
+        }
+        Err(e) => {
+            eprintln!("xtask: could not start cargo for `{}`: {e}", s.name);
+            false
+        }
+    };
+    (ok, counts)
+}
+
+fn ci() -> ExitCode {
+    let mut results = Vec::new();
+    let mut tests = Counts::default();
+    for s in ci_steps() {
+        let t = Instant::now();
+        let (ok, c) = run(&s);
+        tests.passed += c.passed;
+        tests.failed += c.failed;
+        results.push((s.name, ok, t.elapsed().as_secs_f32()));
+    }
+    println!("\nxtask ci summary:");
+    for (name, ok, secs) in &results {
+        println!(
+            "  {:<20} {:<6} {secs:7.1} s",
+            name,
+            if *ok { "ok" } else { "FAILED" }
+        );
+    }
+    let failed = results.iter().filter(|r| !r.1).count();
+    if failed == 0 {
+        println!("xtask ci: all {} steps passed", results.len());
+    } else {
+        println!("xtask ci: {failed} of {} steps FAILED", results.len());
+    }
+    // The closing line: every libtest result line of the run, added up.
+    println!("tests: {} passed, {} failed", tests.passed, tests.failed);
+    if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+fn usage() -> ExitCode {
+    eprintln!(
+        "usage: cargo xtask <command>\n\n\
+         commands:\n  \
+         ci      format, clippy, rustdoc, tests, thumbv7em builds (with and without defmt), demo\n  \
+         bench   criterion benchmarks of the core (extra arguments go to criterion)\n  \
+         help    this text"
+    );
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("ci") => ci(),
+        Some("bench") => {
+            let mut s = step(
+                "bench",
+                &[
+                    "bench",
+                    "--locked",
+                    "-p",
+                    "vinepilot-core",
+                    "--bench",
+                    "core",
+                ],
+            );
+            if args.len() > 1 {
+                s.args.push("--".into());
+                s.args.extend(args.iter().skip(1).cloned());
+            }
+            if run(&s).0 {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Some("help" | "--help" | "-h") => {
+            usage();
+            ExitCode::SUCCESS
+        }
+        _ => usage(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Counts;
+
+    #[test]
+    fn libtest_result_lines_are_added_up() {
+        let mut c = Counts::default();
+        c.add_line("test result: ok. 60 passed; 0 failed; 0 ignored; 0 measured; 0 filtered out; finished in 0.00s");
+        c.add_line(
+            "test result: FAILED. 4 passed; 1 failed; 0 ignored; 0 measured; 0 filtered out",
+        );
+        c.add_line("running 3 tests");
+        c.add_line("test foo ... ok");
+        assert_eq!((c.passed, c.failed), (64, 1));
+    }
+}
