@@ -94,14 +94,16 @@ pub struct ClusterConfig {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct RowConfig {
     /// `Paper`: lines from the 2×2 determinant test and the shortest line that starts at the
-    /// closest trunk. `Robust`: most-supported line through the closest trunk, refined by
-    /// total least squares over its inliers.
+    /// closest trunk. `Robust`: the nearest of the best-supported parallel lines, refined by
+    /// total least squares over its inliers (see `crate::row`).
     pub method: Method,
     /// The `ε` of eq. (2), m²: `|det[[Xj−Xi, Xk−Xi], [Yj−Yi, Yk−Yi]]| ≤ ε` puts trunk k on the
     /// line through trunks i and j. The determinant is |ij| times k's distance from the line,
     /// so 0.05 m² accepts 6 cm off a 0.8 m baseline. > 0.
     pub epsilon_m2: f32,
-    /// Robust only: a trunk within this distance of a line is its inlier, metres. > 0.
+    /// A trunk within this distance of a line is its inlier, metres: the robust fit's gate,
+    /// and (both methods) which trunks count as on the row when choosing targets and seeing the
+    /// other side. > 0.
     pub inlier_m: f32,
     /// Fewest trunks a line must hold to count as a row, trunks (≥ 2).
     pub min_trunks: u32,
@@ -117,8 +119,9 @@ pub struct RowConfig {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct WaypointConfig {
     /// The paper's `d`: lateral offset of the goal from the trunk along the row normal, on the
-    /// robot's side, metres. Depends on the robot's width and the arm's workspace
-    /// (HyQReal with the Kinova Gen3: about 0.9 m). > 0.
+    /// robot's side, metres. It depends on the robot's width and the arm's workspace; the paper
+    /// gives no number, and our default of 0.9 m is an assumption for a HyQReal-sized robot
+    /// with a Kinova Gen3 arm: measure yours. > 0.
     pub offset_d_m: f32,
     /// Shift of the goal along the row, metres (+ = walking direction). 0 puts the robot's
     /// geometric centre abreast of the trunk, as in the paper's experiments; a front-mounted

@@ -230,6 +230,61 @@ fn ci() -> ExitCode {
     }
 }
 
+/// Prints the median of every criterion benchmark under `target/criterion` (from its
+/// `new/estimates.json`), with the 95 % confidence interval of the median.
+fn print_medians() {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.ends_with("new/estimates.json") {
+                out.push(p);
+            }
+        }
+    }
+    fn human(ns: f64) -> String {
+        if ns >= 1e6 {
+            format!("{:.2} ms", ns / 1e6)
+        } else if ns >= 1e3 {
+            format!("{:.1} µs", ns / 1e3)
+        } else {
+            format!("{ns:.1} ns")
+        }
+    }
+    let root = std::path::Path::new("target/criterion");
+    let mut files = Vec::new();
+    walk(root, &mut files);
+    files.sort();
+    println!("\n| benchmark | median | 95 % CI of the median |\n|---|---|---|");
+    for f in files {
+        let Ok(text) = std::fs::read_to_string(&f) else {
+            continue;
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+            continue;
+        };
+        let m = &v["median"];
+        let (Some(p), Some(lo), Some(hi)) = (
+            m["point_estimate"].as_f64(),
+            m["confidence_interval"]["lower_bound"].as_f64(),
+            m["confidence_interval"]["upper_bound"].as_f64(),
+        ) else {
+            continue;
+        };
+        let name = f
+            .strip_prefix(root)
+            .ok()
+            .and_then(|r| r.parent()?.parent())
+            .map(|r| r.display().to_string())
+            .unwrap_or_default();
+        println!("| {name} | {} | {} – {} |", human(p), human(lo), human(hi));
+    }
+}
+
 fn usage() -> ExitCode {
     eprintln!(
         "usage: cargo xtask <command>\n\n\
@@ -259,9 +314,11 @@ fn main() -> ExitCode {
             );
             if args.len() > 1 {
                 s.args.push("--".into());
-                s.args.extend(args.iter().skip(1).cloned());
+                s.args
+                    .extend(args.iter().skip(1).filter(|a| a.as_str() != "--").cloned());
             }
             if run(&s).0 {
+                print_medians();
                 ExitCode::SUCCESS
             } else {
                 ExitCode::FAILURE
