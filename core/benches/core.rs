@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the core's hot paths (issue 2): one observation into a table of 64
-//! trunks, Algorithm 2 on a 640x480 depth image with a 30 % hole, and row estimation over 64
-//! trunks. Results are recorded in `docs/performance.md`.
+//! trunks, Algorithm 2 on a 640x480 depth image with a 30 % hole, row estimation over 64
+//! trunks, and (issue 3) one mission step with a frame of 8 observations. Results are recorded
+//! in `docs/performance.md`.
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -8,7 +9,8 @@ use std::hint::black_box;
 use vinepilot_core::cluster::TrunkTable;
 use vinepilot_core::config::Config;
 use vinepilot_core::depth::{DepthImage, Mask, PixelRect, mask_median, window_mean};
-use vinepilot_core::{Instant, Observation, Pose2, TRUNK_CAPACITY, row};
+use vinepilot_core::mission::{Event, StateId};
+use vinepilot_core::{Instant, Navigator, Observation, Pose2, TRUNK_CAPACITY, row};
 
 /// Two sides of a row (y = +1.0 and y = -1.5), 32 vines each, 0.8 m apart: 64 trunks.
 fn full_table(cfg: &Config) -> TrunkTable<TRUNK_CAPACITY> {
@@ -111,5 +113,41 @@ fn rows(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, observation, depth, rows);
+/// One `Navigator::step` with a frame of 8 observations, mid-row while approaching a trunk:
+/// 8 associations into a table of 32 confirmed trunks, the local row refit, the machine's
+/// retarget check and the failsafe arbiter.
+fn mission(c: &mut Criterion) {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    let t = Instant::from_secs(1);
+    nav.step(t, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(t, &Event::Start);
+    let row: Vec<Observation> = (0..3)
+        .flat_map(|_| {
+            (0..32).map(|i| Observation::new(0.8 * i as f32, 1.0, Instant::from_secs(1), 0.9))
+        })
+        .collect();
+    nav.step(
+        t,
+        &Event::Observations {
+            batch: &row,
+            depth_ok: true,
+        },
+    );
+    assert_eq!(nav.state(), StateId::Approaching);
+    let batch: Vec<Observation> = (0..8)
+        .map(|i| Observation::new(0.8 * i as f32 + 0.01, 1.01, t, 0.9))
+        .collect();
+    c.bench_function("navigator_step_batch_of_8", |b| {
+        // The clock stands still: millions of 33 ms frames would be hours of mission and fire
+        // the goal timeout; the step's cost does not depend on the time value.
+        let frame = Event::Observations {
+            batch: &batch,
+            depth_ok: true,
+        };
+        b.iter(|| black_box(nav.step(t, black_box(&frame)).len()))
+    });
+    assert_eq!(nav.state(), StateId::Approaching);
+}
+
+criterion_group!(benches, observation, depth, rows, mission);
 criterion_main!(benches);

@@ -324,6 +324,18 @@ impl<const N: usize> TrunkTable<N> {
         self.trunks.clear();
     }
 
+    /// Moves every trunk by `f` (e.g. the correction of an odometry jump). Spreads are kept as
+    /// they are, which is exact for translations and for rotations of round clusters.
+    /// Non-finite results leave the trunk where it was.
+    pub fn remap(&mut self, f: impl Fn(Point2) -> Point2) {
+        for t in self.trunks.iter_mut() {
+            let p = f(t.mean);
+            if p.is_finite() {
+                t.mean = p;
+            }
+        }
+    }
+
     /// Marks trunk `id` visited.
     pub fn mark_visited(&mut self, id: TrunkId) -> Result<(), ClusterError> {
         self.set_visit(id, Visit::Visited)

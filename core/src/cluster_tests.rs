@@ -225,3 +225,15 @@ fn trunk_ids_display_with_padding() {
     write!(s, "[{}|{:>5}|{:<4}]", TrunkId(7), TrunkId(12), TrunkId(3)).unwrap();
     assert_eq!(s.as_str(), "[T7|  T12|T3  ]");
 }
+
+#[test]
+fn remap_moves_every_trunk_and_ignores_non_finite_results() {
+    let mut t = robust();
+    t.observe(&obs(1.0, 2.0, 0)).unwrap();
+    t.observe(&obs(3.0, 2.0, 0)).unwrap();
+    t.remap(|p| Point2::new(p.x + 0.5, p.y - 1.0));
+    assert_eq!(t.get(TrunkId(0)).unwrap().position(), Point2::new(1.5, 1.0));
+    assert_eq!(t.get(TrunkId(1)).unwrap().position(), Point2::new(3.5, 1.0));
+    t.remap(|_| Point2::new(f32::NAN, 0.0));
+    assert_eq!(t.get(TrunkId(0)).unwrap().position(), Point2::new(1.5, 1.0));
+}

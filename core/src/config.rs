@@ -22,6 +22,13 @@ pub const TRUNK_CAPACITY: usize = 64;
 /// the sample buffer lives on the stack (4 bytes each).
 pub const MAX_MEDIAN_SAMPLES: usize = 256;
 
+use crate::time::Duration;
+
+/// Capacity of the mission's command queue, commands per step. A step emits at most stop,
+/// abort, go-to, scan and one status per reason (at most four reasons), so 8; overflow is
+/// counted, never a panic.
+pub const COMMAND_CAPACITY: usize = 10;
+
 /// Which variant of an algorithm to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -132,6 +139,62 @@ pub struct WaypointConfig {
     pub behind_tolerance_m: f32,
 }
 
+/// The mission and its failsafes (paper, Section III-A, Fig. 3; DESIGN.md "Mission state
+/// machine"). Times are [`Duration`]s (integer microseconds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MissionConfig {
+    /// No frame with valid depth for this long: stop and wait in `Degraded` (fog, camera loss).
+    pub sensor_timeout: Duration,
+    /// The initial search gives up after this long without finding a row (ends in
+    /// `RowComplete`, reason "no row").
+    pub search_timeout: Duration,
+    /// A goal not reached in this long counts as failed.
+    pub goal_timeout: Duration,
+    /// Times a failed or timed-out goal is re-issued before the trunk is skipped.
+    pub goal_retries: u8,
+    /// A task not done in this long is aborted and the trunk skipped.
+    pub task_timeout: Duration,
+    /// While approaching, the goal is re-issued when the target trunk's estimate has moved more
+    /// than this since the goal was made, metres. > 0.
+    pub retarget_m: f32,
+    /// With no target in view, walk this far ahead along the row to look for more vines,
+    /// metres. > 0.
+    pub walk_ahead_m: f32,
+    /// Walks ahead without finding a vine before the row counts as complete.
+    pub walk_ahead_attempts: u8,
+    /// Ask the robot to scan (look around) when a search starts.
+    pub scan_on_search: bool,
+    /// Fastest plausible walking speed, metres per second: a pose step larger than
+    /// `max_speed_mps · dt + odom_jump_m` is an odometry jump.
+    pub max_speed_mps: f32,
+    /// Position jump allowance on top of the speed bound, metres. > 0.
+    pub odom_jump_m: f32,
+    /// Heading jump allowance on top of `max_yaw_rate_rps · dt`, radians. > 0.
+    pub odom_jump_rad: f32,
+    /// Fastest plausible turning rate, radians per second.
+    pub max_yaw_rate_rps: f32,
+}
+
+impl MissionConfig {
+    /// Defaults for a quadruped walking at under 1 m/s with a 15–30 Hz camera.
+    pub const DEFAULT: MissionConfig = MissionConfig {
+        sensor_timeout: Duration::from_millis(1_500),
+        search_timeout: Duration::from_secs(30),
+        goal_timeout: Duration::from_secs(20),
+        goal_retries: 2,
+        task_timeout: Duration::from_secs(120),
+        retarget_m: 0.05,
+        walk_ahead_m: 1.5,
+        walk_ahead_attempts: 2,
+        scan_on_search: true,
+        max_speed_mps: 1.5,
+        odom_jump_m: 0.3,
+        odom_jump_rad: 0.35,
+        max_yaw_rate_rps: 1.5,
+    };
+}
+
 /// All parameters of the navigation core.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -144,6 +207,8 @@ pub struct Config {
     pub row: RowConfig,
     /// Waypoints.
     pub waypoint: WaypointConfig,
+    /// Mission and failsafes.
+    pub mission: MissionConfig,
 }
 
 /// A configuration value that cannot work; names the offending field.
@@ -204,6 +269,7 @@ impl Config {
                 along_offset_m: 0.0,
                 behind_tolerance_m: 0.3,
             },
+            mission: MissionConfig::DEFAULT,
         }
     }
 
@@ -240,6 +306,7 @@ impl Config {
                 along_offset_m: 0.0,
                 behind_tolerance_m: 0.3,
             },
+            mission: MissionConfig::DEFAULT,
         }
     }
 

@@ -29,6 +29,9 @@
 //! 4. [`row`]: the row line from the confirmed trunks (eq. (2), Fig. 4).
 //! 5. [`waypoint`]: the goal pose abreast of a trunk, and the choice of the next trunk.
 //!
+//! 6. [`mission`]: the mission state machine with its failsafes, behind one entry point,
+//!    [`Navigator::step`]`(now, event) -> &[Command]`.
+//!
 //! [`config`] holds every parameter, the capacities, and the `paper` / `robust` presets.
 //!
 //! ## Invariants
@@ -49,6 +52,7 @@ pub mod cluster;
 pub mod config;
 pub mod depth;
 pub mod geometry;
+pub mod mission;
 pub mod observation;
 pub mod row;
 pub mod time;
@@ -56,5 +60,6 @@ pub mod waypoint;
 
 pub use config::{Config, Method, TRUNK_CAPACITY};
 pub use geometry::{Point2, Point3, Pose2};
+pub use mission::{Command, Event, Navigator, StateId};
 pub use observation::Observation;
 pub use time::{Duration, Instant};

@@ -26,8 +26,8 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Goal {
-    /// The trunk this goal serves.
-    pub trunk: TrunkId,
+    /// The trunk this goal serves (`None` for a walk ahead to look for more vines).
+    pub trunk: Option<TrunkId>,
     /// Position (metres) and heading (radians) in `odom`.
     pub pose: Pose2,
     /// The same heading as a unit quaternion `[x, y, z, w]` (ROS `geometry_msgs/Quaternion`
@@ -102,10 +102,31 @@ pub fn goal_for<const N: usize>(
     };
     let (pose, orientation) = goal_for_point(p, line, side, cfg)?;
     Ok(Goal {
-        trunk: id,
+        trunk: Some(id),
         pose,
         orientation,
     })
+}
+
+/// A goal `distance_m` ahead of the robot along the row (heading the row's yaw), to look for
+/// more vines; without a row, straight ahead along the robot's heading. `trunk` is `None`.
+pub fn walk_ahead(robot: Pose2, row: Option<&RowEstimate>, distance_m: f32) -> Goal {
+    let (dir, yaw) = match row {
+        Some(r) => (r.primary.dir, r.primary.yaw()),
+        None => (robot.heading(), robot.yaw),
+    };
+    let pose = Pose2::new(
+        robot.x + distance_m * dir.0,
+        robot.y + distance_m * dir.1,
+        yaw,
+    );
+    let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+    let q = q.quaternion();
+    Goal {
+        trunk: None,
+        pose,
+        orientation: [q.i, q.j, q.k, q.w],
+    }
 }
 
 /// The next trunk to visit: the closest confirmed, pending trunk on the primary row line
@@ -190,6 +211,26 @@ mod tests {
             goal_for_point(Point2::new(0.0, 0.0), &line(FRAC_PI_2), Side::Left, &cfg).unwrap();
         // Along +y by -0.3, left of +y is -x by 1.0.
         assert!(close(g.x, -1.0) && close(g.y, -0.3), "{g:?}");
+    }
+
+    #[test]
+    fn walking_ahead_follows_the_row_or_the_heading() {
+        let row = RowEstimate {
+            primary: line(FRAC_PI_2),
+            opposite: None,
+            robot_side: Side::Right,
+        };
+        let g = walk_ahead(Pose2::new(1.0, 2.0, 0.3), Some(&row), 1.5);
+        assert!(
+            close(g.pose.x, 1.0) && close(g.pose.y, 3.5) && close(g.pose.yaw, FRAC_PI_2),
+            "{g:?}"
+        );
+        assert_eq!(g.trunk, None);
+        let g = walk_ahead(Pose2::new(1.0, 2.0, 0.0), None, 1.5);
+        assert!(
+            close(g.pose.x, 2.5) && close(g.pose.y, 2.0) && close(g.orientation[3], 1.0),
+            "{g:?}"
+        );
     }
 
     #[test]

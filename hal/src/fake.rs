@@ -266,7 +266,7 @@ mod tests {
 
     fn goal() -> Goal {
         Goal {
-            trunk: TrunkId(3),
+            trunk: Some(TrunkId(3)),
             pose: Pose2::new(1.0, 0.1, 0.0),
             orientation: [0.0, 0.0, 0.0, 1.0],
         }

@@ -1,0 +1,189 @@
+//! Scenario tables `[(time, event, expected state, expected commands)]`.
+//!
+//! The paper's experiment in the abstract (Section IV: Aliengo, five red balls about 0.8 m
+//! apart): the robot starts before the row, finds it, visits all five trunks in order, pauses
+//! at each for the task, walks ahead to look for more, finds none, and ends in `RowComplete`.
+use vinepilot_core::cluster::TrunkId;
+use vinepilot_core::config::Config;
+use vinepilot_core::mission::{Command, Event, Reason, StateId};
+use vinepilot_core::{Instant, Navigator, Observation, Pose2};
+use vinepilot_tests::names;
+
+#[derive(Clone, Copy, Debug)]
+enum Ev {
+    Pose(f32, f32),
+    See,
+    Start,
+    Reached,
+    Done,
+}
+
+/// Five trunks at (0.8 i, 1.0): the goals are 0.9 m to the robot's side, at (0.8 i, 0.1).
+fn see(t: Instant) -> Vec<Observation> {
+    (0..3)
+        .flat_map(|_| (0..5).map(move |i| Observation::new(0.8 * i as f32, 1.0, t, 0.9)))
+        .collect()
+}
+
+use Ev::*;
+use StateId::*;
+
+#[rustfmt::skip]
+const PAPER_EXPERIMENT: &[(u64, Ev, StateId, &str)] = &[
+    // time ms, event,          state after,   commands
+    (0,     Pose(-0.6, 0.1), Idle,        "-"),
+    (100,   Start,           Searching,   "Scan, Status"),
+    (200,   See,             Approaching, "GoTo(T0), Status"),
+    (700,   Pose(-0.3, 0.1), Approaching, "-"),
+    (800,   See,             Approaching, "-"),
+    (1400,  Pose(0.0, 0.1),  Approaching, "-"),
+    (1450,  Reached,         Working,     "StartTask(T0), Status"),
+    (3000,  See,             Working,     "-"),
+    (6000,  Done,            Approaching, "GoTo(T1), Status"),
+    (7600,  Pose(0.8, 0.1),  Approaching, "-"),
+    (7650,  Reached,         Working,     "StartTask(T1), Status"),
+    (12000, Done,            Approaching, "GoTo(T2), Status"),
+    (13600, Pose(1.6, 0.1),  Approaching, "-"),
+    (13650, Reached,         Working,     "StartTask(T2), Status"),
+    (14000, See,             Working,     "-"),
+    (18000, Done,            Approaching, "GoTo(T3), Status"),
+    (19600, Pose(2.4, 0.1),  Approaching, "-"),
+    (19650, Reached,         Working,     "StartTask(T3), Status"),
+    (24000, Done,            Approaching, "GoTo(T4), Status"),
+    (25600, Pose(3.2, 0.1),  Approaching, "-"),
+    (25650, Reached,         Working,     "StartTask(T4), Status"),
+    (30000, Done,            Selecting,   "GoTo(ahead), Status"),
+    (33000, Pose(4.7, 0.1),  Selecting,   "-"),
+    (33100, See,             Selecting,   "-"),
+    (33200, Reached,         Selecting,   "GoTo(ahead)"),
+    (36200, Pose(6.2, 0.1),  Selecting,   "-"),
+    (36300, Reached,         RowComplete, "Stop, Status"),
+];
+
+/// The commands as the table writes them: `GoTo(Tn)` / `GoTo(ahead)`, `StartTask(Tn)`.
+fn describe(cmds: &[Command]) -> String {
+    if cmds.is_empty() {
+        return "-".into();
+    }
+    cmds.iter()
+        .map(|c| match c {
+            Command::GoTo(g) => match g.trunk {
+                Some(t) => format!("GoTo({t})"),
+                None => "GoTo(ahead)".into(),
+            },
+            Command::StartTask(t) => format!("StartTask({t})"),
+            other => other.name().into(),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[test]
+fn visits_five_trunks_in_order_pausing_at_each_and_completes_the_row() {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    let mut last_status = None;
+    let mut frame_ms = 0;
+    for (i, &(ms, ev, want_state, want)) in PAPER_EXPERIMENT.iter().enumerate() {
+        // The camera runs in the background at 1 Hz once the mission has started; those frames
+        // must change nothing, so the table does not list them.
+        while nav.state() != Idle && frame_ms + 1000 < ms {
+            frame_ms += 1000;
+            let tf = Instant::from_millis(frame_ms);
+            let batch = see(tf);
+            let before = nav.state();
+            let cmds = nav
+                .step(
+                    tf,
+                    &Event::Observations {
+                        batch: &batch,
+                        depth_ok: true,
+                    },
+                )
+                .to_vec();
+            assert!(
+                cmds.is_empty() && nav.state() == before,
+                "background frame at {frame_ms} ms: {cmds:?}"
+            );
+        }
+        frame_ms = frame_ms.max(ms);
+        let t = Instant::from_millis(ms);
+        let batch = see(t);
+        let event = match ev {
+            Pose(x, y) => Event::Pose(Pose2::new(x, y, 0.0)),
+            See => Event::Observations {
+                batch: &batch,
+                depth_ok: true,
+            },
+            Start => Event::Start,
+            Reached => Event::GoalReached,
+            Done => Event::TaskDone,
+        };
+        let cmds = nav.step(t, &event).to_vec();
+        assert_eq!(
+            (nav.state(), describe(&cmds).as_str()),
+            (want_state, want),
+            "row {i} ({ms} ms, {ev:?}): commands [{}]",
+            names(&cmds)
+        );
+        for c in &cmds {
+            match c {
+                // Every goal abreast of a trunk is 0.9 m to the robot's side, heading along +x.
+                Command::GoTo(g) if g.trunk.is_some() => {
+                    let k = g.trunk.unwrap().0 as f32;
+                    assert!(
+                        (g.pose.x - 0.8 * k).abs() < 1e-3 && (g.pose.y - 0.1).abs() < 1e-3,
+                        "{g:?}"
+                    );
+                    assert!(g.pose.yaw.abs() < 1e-3);
+                }
+                Command::Status(s) => last_status = Some(*s),
+                _ => {}
+            }
+        }
+    }
+    let s = last_status.unwrap();
+    assert_eq!(
+        (s.state, s.visited, s.skipped, s.pending),
+        (RowComplete, 5, 0, 0)
+    );
+    assert_eq!(s.reason, Some(Reason::RowDone));
+    for i in 0..5 {
+        assert_eq!(
+            nav.table().get(TrunkId(i)).unwrap().visit(),
+            vinepilot_core::cluster::Visit::Visited
+        );
+    }
+}
+
+#[test]
+fn a_goal_that_keeps_failing_is_skipped_with_a_reason_and_the_next_trunk_is_taken() {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    let t = |ms| Instant::from_millis(ms);
+    nav.step(t(0), &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(t(100), &Event::Start);
+    let batch = see(t(200));
+    nav.step(
+        t(200),
+        &Event::Observations {
+            batch: &batch,
+            depth_ok: true,
+        },
+    );
+    // goal_retries = 2: two re-issues, then the third failure skips T0.
+    for ms in [300, 400] {
+        assert_eq!(describe(nav.step(t(ms), &Event::GoalFailed)), "GoTo(T0)");
+    }
+    let cmds = nav.step(t(500), &Event::GoalFailed).to_vec();
+    assert_eq!(describe(&cmds), "Stop, GoTo(T1), Status");
+    let Some(Command::Status(s)) = cmds.last() else {
+        panic!()
+    };
+    assert_eq!(
+        s.reason,
+        Some(Reason::Skipped {
+            trunk: TrunkId(0),
+            why: vinepilot_core::cluster::SkipReason::GoalFailed
+        })
+    );
+    assert_eq!((s.state, s.skipped, s.pending), (Approaching, 1, 4));
+}
