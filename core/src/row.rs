@@ -209,9 +209,12 @@ fn finish<const N: usize>(
     line
 }
 
-fn closest<const N: usize>(pts: &Points<N>, robot: Point2) -> Option<(TrunkId, Point2)> {
-    pts.iter()
-        .copied()
+/// The point of `pts` nearest to `robot` (the first of equals).
+fn closest<'a>(
+    pts: impl Iterator<Item = &'a (TrunkId, Point2)>,
+    robot: Point2,
+) -> Option<(TrunkId, Point2)> {
+    pts.copied()
         .min_by(|a, b| a.1.distance_sq(robot).total_cmp(&b.1.distance_sq(robot)))
 }
 
@@ -335,11 +338,11 @@ fn robust_line<const N: usize>(
         }
     });
     let mut line = refit(best.2, pts, cfg)?;
-    let anchor = pts
-        .iter()
-        .filter(|(_, p)| line.offset(*p).abs() <= cfg.inlier_m)
-        .min_by(|a, b| a.1.distance_sq(robot).total_cmp(&b.1.distance_sq(robot)))
-        .copied()?;
+    let anchor = closest(
+        pts.iter()
+            .filter(|(_, p)| line.offset(*p).abs() <= cfg.inlier_m),
+        robot,
+    )?;
     line.anchor = anchor.0;
     Some((line, anchor))
 }
@@ -411,7 +414,7 @@ pub fn estimate<const N: usize>(
     }
     let (line, gp) = match cfg.method {
         Method::Paper => {
-            let gp = closest(&pts, robot.position()).ok_or(RowError::TooFewTrunks)?;
+            let gp = closest(pts.iter(), robot.position()).ok_or(RowError::TooFewTrunks)?;
             (paper_line(&pts, gp, cfg).ok_or(RowError::NoLine)?, gp)
         }
         Method::Robust => robust_line(&pts, robot.position(), cfg).ok_or(RowError::NoLine)?,
@@ -451,14 +454,11 @@ pub fn refine<const N: usize>(
         Method::Robust => {
             let at = old.along(robot.position());
             let window = |p: &Point2| (old.along(*p) - at).abs() <= cfg.local_window_m;
-            let anchor = pts
-                .iter()
-                .filter(|(_, p)| window(p) && old.offset(*p).abs() <= cfg.inlier_m)
-                .min_by(|a, b| {
-                    a.1.distance_sq(robot.position())
-                        .total_cmp(&b.1.distance_sq(robot.position()))
-                })
-                .copied();
+            let anchor = closest(
+                pts.iter()
+                    .filter(|(_, p)| window(p) && old.offset(*p).abs() <= cfg.inlier_m),
+                robot.position(),
+            );
             // Ahead of the anchor the gate widens by tan(parallel_tol) per metre, so trunks after
             // a bend of up to that angle are admitted and the fit turns with the row; behind it
             // the gate stays `inlier_m`. The fit is then redone on the strict inliers of the

@@ -96,28 +96,7 @@ impl Navigator {
             trace: heapless::Vec::new(),
             stats: NavigatorStats::default(),
         };
-        let Self {
-            machine,
-            cfg,
-            table,
-            row,
-            robot,
-            out,
-            reasons,
-            trace,
-            ..
-        } = &mut nav;
-        let mut ctx = Ctx {
-            now: Instant::ZERO,
-            robot: *robot,
-            cfg,
-            table,
-            row,
-            out,
-            reasons,
-            trace,
-        };
-        machine.init_with_context(&mut ctx);
+        nav.with_machine(Instant::ZERO, |machine, ctx| machine.init_with_context(ctx));
         nav.out.clear();
         nav.trace.clear();
         Ok(nav)
@@ -234,6 +213,15 @@ impl Navigator {
     }
 
     fn dispatch(&mut self, now: Instant, input: Input) {
+        self.with_machine(now, |machine, ctx| machine.handle_with_context(&input, ctx));
+    }
+
+    /// Runs `f` on the machine with a context borrowing the navigator's data at time `now`.
+    fn with_machine(
+        &mut self,
+        now: Instant,
+        f: impl FnOnce(&mut StateMachine<Mission>, &mut Ctx<'_>),
+    ) {
         let Self {
             machine,
             cfg,
@@ -255,7 +243,7 @@ impl Navigator {
             reasons,
             trace,
         };
-        machine.handle_with_context(&input, &mut ctx);
+        f(machine, &mut ctx);
     }
 
     fn status(&self, state: StateId, reason: Option<Reason>) -> Status {

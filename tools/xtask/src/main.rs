@@ -31,8 +31,30 @@ fn step(name: &'static str, args: &[&'static str]) -> Step {
     }
 }
 
+/// A cargo command on the no_std crates for the thumb target; `defmt` adds the defmt feature,
+/// `tail` goes after the package arguments.
+fn thumb_step(name: &'static str, cmd: &'static str, defmt: bool, tail: &[&'static str]) -> Step {
+    let mut args = vec![
+        cmd,
+        "--locked",
+        "-p",
+        "vinepilot-core",
+        "-p",
+        "vinepilot-hal",
+        "--target",
+        THUMB,
+    ];
+    if defmt {
+        args.extend(["--features", "vinepilot-core/defmt,vinepilot-hal/defmt"]);
+    }
+    args.extend(tail);
+    Step {
+        hint: "is the target installed? run `rustup target add thumbv7em-none-eabihf`",
+        ..step(name, &args)
+    }
+}
+
 fn ci_steps() -> Vec<Step> {
-    let thumb_hint = "is the target installed? run `rustup target add thumbv7em-none-eabihf`";
     vec![
         step("fmt", &["fmt", "--all", "--", "--check"]),
         step(
@@ -63,61 +85,14 @@ fn ci_steps() -> Vec<Step> {
             )
         },
         step("test", &["test", "--workspace", "--locked"]),
-        Step {
-            hint: thumb_hint,
-            ..step(
-                "thumb",
-                &[
-                    "build",
-                    "--locked",
-                    "-p",
-                    "vinepilot-core",
-                    "-p",
-                    "vinepilot-hal",
-                    "--target",
-                    THUMB,
-                ],
-            )
-        },
-        Step {
-            hint: thumb_hint,
-            ..step(
-                "thumb+defmt",
-                &[
-                    "build",
-                    "--locked",
-                    "-p",
-                    "vinepilot-core",
-                    "-p",
-                    "vinepilot-hal",
-                    "--target",
-                    THUMB,
-                    "--features",
-                    "vinepilot-core/defmt,vinepilot-hal/defmt",
-                ],
-            )
-        },
-        Step {
-            hint: thumb_hint,
-            ..step(
-                "clippy thumb+defmt",
-                &[
-                    "clippy",
-                    "--locked",
-                    "-p",
-                    "vinepilot-core",
-                    "-p",
-                    "vinepilot-hal",
-                    "--target",
-                    THUMB,
-                    "--features",
-                    "vinepilot-core/defmt,vinepilot-hal/defmt",
-                    "--",
-                    "-D",
-                    "warnings",
-                ],
-            )
-        },
+        thumb_step("thumb", "build", false, &[]),
+        thumb_step("thumb+defmt", "build", true, &[]),
+        thumb_step(
+            "clippy thumb+defmt",
+            "clippy",
+            true,
+            &["--", "-D", "warnings"],
+        ),
         step(
             "demo",
             &[
