@@ -2,7 +2,9 @@
 //!
 //! Each [`Observation`] is associated with the trunks already in the table; a trunk's position
 //! is the running mean of its observations, eq. (1): `p ← (p·a + q) / (a + 1)`, where `a` is
-//! how many observations it has absorbed. A trunk is *confirmed* once it has more than
+//! how many observations it has absorbed (capped at `memory_hits`: the robust preset forgets
+//! beyond 8, so odometry drift between early and late sightings does not bias the estimate;
+//! the paper's exact mean is `u32::MAX`). A trunk is *confirmed* once it has more than
 //! `confirm_hits` observations (paper: "> 2 times"); only confirmed trunks become row points
 //! and targets.
 //!
@@ -20,7 +22,8 @@
 //! and the table is full, the *stalest tentative* trunk (oldest last observation; then fewest
 //! hits; then lowest id) is evicted. A confirmed trunk is never evicted: if every trunk is
 //! confirmed, the observation is rejected with [`ClusterError::TableFull`]. Both cases are
-//! counted in [`ClusterStats`]. Non-finite observations are rejected and counted.
+//! counted in [`ClusterStats`]. Non-finite observations, and those scored below `min_quality`
+//! (robust preset: 0.5), are rejected and counted.
 //!
 //! Trunks carry a [`Visit`] mark (pending, visited, or skipped with a [`SkipReason`]); visited
 //! trunks keep absorbing observations so a visited vine is never re-opened as a new one.
@@ -150,8 +153,9 @@ impl Trunk {
         )
     }
 
-    fn absorb(&mut self, q: Point2, t: Instant, confirm_hits: u32) {
-        let a = self.hits as f32;
+    fn absorb(&mut self, q: Point2, t: Instant, confirm_hits: u32, memory_hits: u32) {
+        // Eq. (1) with `a` capped at the memory (exact mean while hits ≤ memory_hits).
+        let a = self.hits.min(memory_hits) as f32;
         let (dx, dy) = (q.x - self.mean.x, q.y - self.mean.y);
         // Eq. (1): p ← (p·a + q) / (a + 1).
         self.mean = Point2::new(
@@ -219,6 +223,8 @@ pub enum Association {
 pub enum ClusterError {
     /// The observation had a NaN or infinite coordinate or quality.
     NonFinite,
+    /// The observation's score was below `min_quality`.
+    LowQuality,
     /// The table is full of confirmed trunks; the observation was dropped.
     TableFull,
     /// No trunk has that id.
@@ -231,6 +237,7 @@ impl core::fmt::Display for ClusterError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {
             Self::NonFinite => "observation is not finite",
+            Self::LowQuality => "observation score below min_quality",
             Self::TableFull => "trunk table is full of confirmed trunks",
             Self::UnknownTrunk => "no trunk with that id",
             Self::IdsExhausted => "trunk ids exhausted",
@@ -254,6 +261,8 @@ pub struct ClusterStats {
     pub merged: u32,
     /// Observations rejected for non-finite values.
     pub rejected_non_finite: u32,
+    /// Observations ignored for a score below `min_quality`.
+    pub rejected_low_quality: u32,
     /// Observations rejected because the table was full of confirmed trunks.
     pub rejected_full: u32,
 }
@@ -281,6 +290,7 @@ impl<const N: usize> TrunkTable<N> {
                 evicted: 0,
                 merged: 0,
                 rejected_non_finite: 0,
+                rejected_low_quality: 0,
                 rejected_full: 0,
             },
         }
@@ -363,6 +373,10 @@ impl<const N: usize> TrunkTable<N> {
             self.stats.rejected_non_finite = self.stats.rejected_non_finite.saturating_add(1);
             return Err(ClusterError::NonFinite);
         }
+        if obs.quality < self.cfg.min_quality {
+            self.stats.rejected_low_quality = self.stats.rejected_low_quality.saturating_add(1);
+            return Err(ClusterError::LowQuality);
+        }
         let joined = match self.cfg.method {
             Method::Paper => self.join_paper(obs),
             Method::Robust => self.join_robust(obs),
@@ -384,7 +398,7 @@ impl<const N: usize> TrunkTable<N> {
         for t in self.trunks.iter_mut() {
             if (q.x - t.mean.x).abs() <= r && (q.y - t.mean.y).abs() <= r {
                 let was = t.confirmed;
-                t.absorb(q, obs.time, self.cfg.confirm_hits);
+                t.absorb(q, obs.time, self.cfg.confirm_hits, self.cfg.memory_hits);
                 confirmed_now |= !was && t.confirmed;
                 first.get_or_insert(t.id);
                 updated += 1;
@@ -411,7 +425,7 @@ impl<const N: usize> TrunkTable<N> {
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
         let t = self.trunks.get_mut(i)?;
         let was = t.confirmed;
-        t.absorb(q, obs.time, self.cfg.confirm_hits);
+        t.absorb(q, obs.time, self.cfg.confirm_hits, self.cfg.memory_hits);
         let (id, confirmed_now) = (t.id, !was && t.confirmed);
         let merged_away = self.merge_near(i);
         let id = match merged_away {
@@ -498,7 +512,12 @@ impl<const N: usize> TrunkTable<N> {
             confirmed: false,
             visit: Visit::Pending,
         };
-        t.absorb(obs.position, obs.time, self.cfg.confirm_hits);
+        t.absorb(
+            obs.position,
+            obs.time,
+            self.cfg.confirm_hits,
+            self.cfg.memory_hits,
+        );
         self.trunks.push(t).map_err(|_| ClusterError::TableFull)?;
         self.next_id += 1;
         self.stats.opened = self.stats.opened.saturating_add(1);

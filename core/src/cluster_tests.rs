@@ -237,3 +237,46 @@ fn remap_moves_every_trunk_and_ignores_non_finite_results() {
     t.remap(|_| Point2::new(f32::NAN, 0.0));
     assert_eq!(t.get(TrunkId(0)).unwrap().position(), Point2::new(1.5, 1.0));
 }
+
+#[test]
+fn weak_detections_are_ignored_by_the_robust_table_only() {
+    let mut r = robust();
+    assert_eq!(
+        r.observe(&Observation::new(0.0, 0.0, Instant::ZERO, 0.3)),
+        Err(ClusterError::LowQuality)
+    );
+    assert_eq!(r.stats().rejected_low_quality, 1);
+    assert!(r.is_empty());
+    let mut p = paper();
+    assert!(
+        p.observe(&Observation::new(0.0, 0.0, Instant::ZERO, 0.3))
+            .is_ok()
+    );
+}
+
+#[test]
+fn a_capped_memory_follows_a_moving_trunk() {
+    // memory 8: nine observations at 0 give the exact mean 0; then every new observation at 1
+    // moves the mean by 1/9 of the remaining gap, where the exact mean would move by 1/(n+1).
+    let cfg = ClusterConfig {
+        memory_hits: 8,
+        ..Config::robust().cluster
+    };
+    let mut t = TrunkTable::<4>::new(cfg);
+    for i in 0..9 {
+        t.observe(&obs(0.0, 0.0, i)).unwrap();
+    }
+    assert_eq!(t.get(TrunkId(0)).unwrap().position().x, 0.0);
+    t.observe(&obs(0.1, 0.0, 9)).unwrap();
+    let x = t.get(TrunkId(0)).unwrap().position().x;
+    assert!((x - 0.1 / 9.0).abs() < 1e-6, "{x}");
+    let mut p = TrunkTable::<4>::new(Config::paper().cluster);
+    for i in 0..9 {
+        p.observe(&obs(0.0, 0.0, i)).unwrap();
+    }
+    p.observe(&obs(0.1, 0.0, 9)).unwrap();
+    assert!(
+        (p.get(TrunkId(0)).unwrap().position().x - 0.01).abs() < 1e-6,
+        "the paper's exact mean"
+    );
+}

@@ -90,6 +90,16 @@ pub struct ClusterConfig {
     pub gate_radius_m: f32,
     /// A trunk is confirmed once it has *more than* this many observations (paper: "> 2").
     pub confirm_hits: u32,
+    /// The most observations a trunk's mean remembers: eq. (1) runs with `a` capped at this,
+    /// so past it the mean becomes an exponential moving average with weight 1/(cap + 1) for
+    /// the newest observation. The paper's exact mean is `u32::MAX`; the robust preset uses 8,
+    /// so that odometry drift between the first sighting of a trunk (far ahead) and the last
+    /// (close by) does not bias its estimate. ≥ 1.
+    pub memory_hits: u32,
+    /// Observations whose detector score is below this are ignored (and counted), 0–1. The
+    /// paper keeps every detection (0); the robust preset drops weak ones (0.5), assuming the
+    /// segmenter scores a post or clutter lower than a trunk.
+    pub min_quality: f32,
     /// Robust only: two trunks closer than this are merged into one, metres (≥ 0; 0 disables).
     /// The robust preset uses the gate radius: duplicates that drift within each other's gate
     /// (which an observation between them would then fall into) become one trunk.
@@ -149,6 +159,10 @@ pub struct MissionConfig {
     /// The initial search gives up after this long without finding a row (ends in
     /// `RowComplete`, reason "no row").
     pub search_timeout: Duration,
+    /// The search looks (and scans) at least this long before it decides on the row, so both
+    /// sides of the aisle are seen: deciding on the first line that holds enough trunks can pick
+    /// the far side while the near one is still being confirmed.
+    pub search_dwell: Duration,
     /// A goal not reached in this long counts as failed.
     pub goal_timeout: Duration,
     /// Times a failed or timed-out goal is re-issued before the trunk is skipped.
@@ -181,6 +195,7 @@ impl MissionConfig {
     pub const DEFAULT: MissionConfig = MissionConfig {
         sensor_timeout: Duration::from_millis(1_500),
         search_timeout: Duration::from_secs(30),
+        search_dwell: Duration::from_secs(1),
         goal_timeout: Duration::from_secs(20),
         goal_retries: 2,
         task_timeout: Duration::from_secs(120),
@@ -254,6 +269,8 @@ impl Config {
                 method: Method::Paper,
                 gate_radius_m: 0.25,
                 confirm_hits: 2,
+                memory_hits: u32::MAX,
+                min_quality: 0.0,
                 merge_radius_m: 0.0,
             },
             row: RowConfig {
@@ -291,6 +308,8 @@ impl Config {
                 method: Method::Robust,
                 gate_radius_m: 0.25,
                 confirm_hits: 2,
+                memory_hits: 8,
+                min_quality: 0.5,
                 merge_radius_m: 0.25,
             },
             row: RowConfig {

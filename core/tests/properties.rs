@@ -76,7 +76,9 @@ proptest! {
         paper in any::<bool>(),
         obs in prop::collection::vec((-3.0f32..3.0, -3.0f32..3.0), 1..300),
     ) {
-        let c = cfg(paper);
+        // The exact mean of eq. (1): no forgetting (the paper's memory, u32::MAX).
+        let mut c = cfg(paper);
+        c.cluster.memory_hits = u32::MAX;
         let r = c.cluster.gate_radius_m;
         let mut t = TrunkTable::<CAP>::new(c.cluster);
         let mut lists: HashMap<u32, Vec<(f64, f64)>> = HashMap::new();

@@ -111,6 +111,8 @@ pub fn table_config() -> Config {
     c.mission.goal_timeout = Duration::from_secs(20);
     c.mission.task_timeout = Duration::from_secs(40);
     c.mission.sensor_timeout = Duration::from_secs(100);
+    // The table shows the decision itself; the dwell before it has its own test.
+    c.mission.search_dwell = Duration::ZERO;
     c
 }
 

@@ -33,11 +33,12 @@ const PAPER_EXPERIMENT: &[(u64, Ev, StateId, &str)] = &[
     // time ms, event,          state after,   commands
     (0,     Pose(-0.6, 0.1), Idle,        "-"),
     (100,   Start,           Searching,   "Scan, Status"),
-    (200,   See,             Approaching, "GoTo(T0), Status"),
-    (700,   Pose(-0.3, 0.1), Approaching, "-"),
-    (800,   See,             Approaching, "-"),
-    (1400,  Pose(0.0, 0.1),  Approaching, "-"),
-    (1450,  Reached,         Working,     "StartTask(T0), Status"),
+    (600,   See,             Searching,   "-"),
+    (1200,  See,             Approaching, "GoTo(T0), Status"),
+    (1700,  Pose(-0.3, 0.1), Approaching, "-"),
+    (1800,  See,             Approaching, "-"),
+    (2400,  Pose(0.0, 0.1),  Approaching, "-"),
+    (2450,  Reached,         Working,     "StartTask(T0), Status"),
     (3000,  See,             Working,     "-"),
     (6000,  Done,            Approaching, "GoTo(T1), Status"),
     (7600,  Pose(0.8, 0.1),  Approaching, "-"),
@@ -161,19 +162,19 @@ fn a_goal_that_keeps_failing_is_skipped_with_a_reason_and_the_next_trunk_is_take
     let t = |ms| Instant::from_millis(ms);
     nav.step(t(0), &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
     nav.step(t(100), &Event::Start);
-    let batch = see(t(200));
+    let batch = see(t(1200));
     nav.step(
-        t(200),
+        t(1200),
         &Event::Observations {
             batch: &batch,
             depth_ok: true,
         },
     );
     // goal_retries = 2: two re-issues, then the third failure skips T0.
-    for ms in [300, 400] {
+    for ms in [1300, 1400] {
         assert_eq!(describe(nav.step(t(ms), &Event::GoalFailed)), "GoTo(T0)");
     }
-    let cmds = nav.step(t(500), &Event::GoalFailed).to_vec();
+    let cmds = nav.step(t(1500), &Event::GoalFailed).to_vec();
     assert_eq!(describe(&cmds), "Stop, GoTo(T1), Status");
     let Some(Command::Status(s)) = cmds.last() else {
         panic!()
@@ -186,4 +187,36 @@ fn a_goal_that_keeps_failing_is_skipped_with_a_reason_and_the_next_trunk_is_take
         })
     );
     assert_eq!((s.state, s.skipped, s.pending), (Approaching, 1, 4));
+}
+
+#[test]
+fn the_search_looks_for_search_dwell_before_it_decides_on_the_row() {
+    let cfg = Config::robust();
+    let mut nav = Navigator::new(cfg).unwrap();
+    nav.step(Instant::ZERO, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(Instant::ZERO, &Event::Start);
+    let dwell = cfg.mission.search_dwell.as_micros() / 1000;
+    let batch = see(Instant::ZERO);
+    for ms in (100..dwell).step_by(200) {
+        nav.step(
+            Instant::from_millis(ms),
+            &Event::Observations {
+                batch: &batch,
+                depth_ok: true,
+            },
+        );
+        assert_eq!(
+            nav.state(),
+            Searching,
+            "at {ms} ms, before the dwell of {dwell} ms"
+        );
+    }
+    nav.step(
+        Instant::from_millis(dwell),
+        &Event::Observations {
+            batch: &batch,
+            depth_ok: true,
+        },
+    );
+    assert_eq!(nav.state(), Approaching);
 }

@@ -265,6 +265,14 @@ impl Mission {
     )]
     fn searching(&mut self, context: &mut Ctx<'_>, event: &Input) -> Outcome<State> {
         match event {
+            // Look for at least `search_dwell` before deciding, so both sides are seen.
+            Input::Observed { .. }
+                if self.search_since.is_some_and(|t| {
+                    context.now.saturating_since(t) < context.cfg.mission.search_dwell
+                }) =>
+            {
+                Handled
+            }
             Input::Observed { .. } => {
                 match row::estimate(context.table, context.robot, &context.cfg.row) {
                     Ok(r) => {

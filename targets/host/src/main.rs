@@ -1,9 +1,12 @@
 //! `vinepilot`: the command line on the companion computer.
 //!
-//! Today: `demo` (a fixed row through the real core). The simulator (`sim`), perception
-//! (`segment`, `detect`, `seg-eval`) and replay come with their issues.
+//! `sim` walks a simulated vineyard with the real navigation core and measures it;
+//! `scenarios` lists and prints the built-in scenarios; `demo` feeds a fixed row through the
+//! core. Perception (`segment`, `detect`, `seg-eval`) and replay come with their issues.
 
-mod demo;
+use vinepilot::{demo, report, run, scenario};
+
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -36,8 +39,27 @@ impl Profile {
     }
 }
 
+impl Profile {
+    fn name(self) -> &'static str {
+        match self {
+            Profile::Paper => "paper",
+            Profile::Robust => "robust",
+        }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Walk a simulated vineyard with the real navigation core, measure it, and write
+    /// DIR/report.json and DIR/map.svg. With no flags: a 20-vine field row with a HyQReal-like
+    /// robot.
+    Sim(SimArgs),
+    /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
+    /// change.
+    Scenarios {
+        #[command(subcommand)]
+        action: Option<ScenariosAction>,
+    },
     /// Feed a fixed vineyard row of noisy observations through the core and print the trunks,
     /// the row and the waypoints it finds.
     Demo {
@@ -87,10 +109,140 @@ fn non_negative_metres(s: &str) -> Result<f32, String> {
     }
 }
 
+/// The flags of `vinepilot sim`.
+#[derive(clap::Args, Debug)]
+struct SimArgs {
+    /// A built-in scenario name (see `vinepilot scenarios`) or a scenario TOML file.
+    #[arg(long, default_value = scenario::DEFAULT)]
+    scenario: String,
+    /// Trials to run (default: the scenario's own count).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    trials: Option<u32>,
+    /// Seed of the run (default: the scenario's own); trial i runs with a seed derived from it.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Algorithm variants of the core.
+    #[arg(long, value_enum, default_value_t = Profile::Robust)]
+    profile: Profile,
+    /// Run the same scenario and seeds with both profiles and print them side by side
+    /// (writes DIR/paper/ and DIR/robust/).
+    #[arg(long)]
+    compare: bool,
+    /// Output directory.
+    #[arg(long, default_value = "vinepilot-out")]
+    out: PathBuf,
+    /// Worker threads (0 = one per core). The report is identical for any count.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Leave wall-clock timing out of report.json (then the file is a pure function of
+    /// scenario, profile and seed).
+    #[arg(long)]
+    no_timing: bool,
+}
+
+/// `vinepilot scenarios ...`
+#[derive(Subcommand, Debug)]
+enum ScenariosAction {
+    /// Print a built-in scenario's TOML.
+    Show {
+        /// The scenario's name.
+        name: String,
+    },
+}
+
+fn sim_command(args: &SimArgs) -> ExitCode {
+    let SimArgs {
+        scenario,
+        trials,
+        seed,
+        profile,
+        compare,
+        out,
+        threads,
+        no_timing,
+    } = args;
+    let (trials, seed, profile, compare, threads, no_timing) =
+        (*trials, *seed, *profile, *compare, *threads, *no_timing);
+    let sc = match scenario::Scenario::load(scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let profiles: Vec<Profile> = if compare {
+        vec![Profile::Paper, Profile::Robust]
+    } else {
+        vec![profile]
+    };
+    let mut reports = Vec::new();
+    for p in profiles {
+        let spec = run::RunSpec {
+            scenario: &sc,
+            profile: p.name(),
+            config: p.config(),
+            trials: trials.unwrap_or(sc.trials),
+            seed: seed.unwrap_or(sc.seed),
+            threads,
+            timing: !no_timing,
+            progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        };
+        let (report, trials) = match run::run(&spec) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        let dir = if compare {
+            out.join(p.name())
+        } else {
+            out.to_path_buf()
+        };
+        if let Err(e) = run::write_outputs(&dir, &report, &trials) {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+        reports.push((report, dir));
+    }
+    let refs: Vec<&report::Report> = reports.iter().map(|(r, _)| r).collect();
+    print!("{}", run::summary(&refs));
+    for (_, dir) in &reports {
+        println!(
+            "wrote {} and {}",
+            dir.join("report.json").display(),
+            dir.join("map.svg").display()
+        );
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     match cli.command {
+        Command::Sim(args) => sim_command(&args),
+        Command::Scenarios { action: None } => {
+            for (name, text) in scenario::BUILT_IN {
+                let d = scenario::Scenario::parse(text, name)
+                    .map(|s| s.description)
+                    .unwrap_or_default();
+                println!("{name:<16} {d}");
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Scenarios {
+            action: Some(ScenariosAction::Show { name }),
+        } => match scenario::BUILT_IN.iter().find(|(n, _)| *n == name) {
+            Some((_, text)) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            None => {
+                eprintln!("error: no built-in scenario `{name}`; `vinepilot scenarios` lists them");
+                ExitCode::from(2)
+            }
+        },
         Command::Demo {
             profile,
             vines,

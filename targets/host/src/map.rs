@@ -1,0 +1,209 @@
+//! `map.svg`: a top-down view of one trial (plotters, SVG, with an embedded font so no system
+//! font library is needed): the true vines and posts, the observations, the confirmed trunks
+//! with their spread, the fitted row line, the generated waypoints, and the robot's true and
+//! estimated paths, with a legend and a metre grid. A multi-trial run adds a histogram of the
+//! waypoint errors of all trials.
+
+use crate::report::Report;
+use crate::scenario::ObjectKind;
+use crate::sim::Trial;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+/// Registers the embedded font (Hack, from `epaint_default_fonts`, MIT/OFL) as plotters'
+/// sans-serif, once.
+fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::HACK_REGULAR,
+        );
+    });
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Draws `trial` (and, for several trials, the error histogram of `report`) into `path`.
+pub fn draw(
+    path: &Path,
+    trial: &Trial,
+    report: &Report,
+    all_waypoint_errors: &[f64],
+) -> DrawResult {
+    register_font();
+    let histogram = report.trials > 1;
+    let (w, h) = (1200u32, if histogram { 900 } else { 640 });
+    let root = SVGBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (top, bottom) = if histogram {
+        root.split_vertically(620)
+    } else {
+        (root.clone(), root.clone())
+    };
+
+    // Bounds: everything in view, with a margin.
+    let xs = trial
+        .truth
+        .things
+        .iter()
+        .map(|t| t.x)
+        .chain(trial.path_true.iter().map(|p| p.0));
+    let ys = trial
+        .truth
+        .things
+        .iter()
+        .map(|t| t.y)
+        .chain(trial.path_true.iter().map(|p| p.1));
+    let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (y0, y1) = ys.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (x0, x1, y0, y1) = (x0 - 1.0, x1 + 1.0, y0 - 1.0, y1 + 1.0);
+
+    let mut chart = ChartBuilder::on(&top)
+        .caption(
+            format!(
+                "{} ({} profile), trial 0: top view",
+                report.scenario, report.profile
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+
+    let obs_c = RGBColor(190, 190, 220);
+    chart
+        .draw_series(
+            trial
+                .observations
+                .iter()
+                .map(|p| Circle::new(*p, 1, obs_c.filled())),
+        )?
+        .label("observations")
+        .legend(move |(x, y)| Circle::new((x, y), 2, obs_c.filled()));
+    let vine_c = RGBColor(30, 140, 50);
+    chart
+        .draw_series(
+            trial
+                .truth
+                .things
+                .iter()
+                .filter(|t| t.kind != ObjectKind::Post)
+                .map(|t| Circle::new((t.x, t.y), 5, vine_c.filled())),
+        )?
+        .label("true vines")
+        .legend(move |(x, y)| Circle::new((x, y), 5, vine_c.filled()));
+    let post_c = RGBColor(120, 120, 120);
+    chart
+        .draw_series(
+            trial
+                .truth
+                .things
+                .iter()
+                .filter(|t| t.kind == ObjectKind::Post)
+                .map(|t| {
+                    Rectangle::new(
+                        [(t.x - 0.05, t.y - 0.05), (t.x + 0.05, t.y + 0.05)],
+                        post_c.filled(),
+                    )
+                }),
+        )?
+        .label("posts")
+        .legend(move |(x, y)| Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], post_c.filled()));
+    let trunk_c = RGBColor(30, 80, 200);
+    chart
+        .draw_series(trial.trunks.iter().map(|(x, y, spread, _)| {
+            Circle::new(
+                (*x, *y),
+                3 + (spread * 200.0).min(12.0) as i32,
+                trunk_c.stroke_width(2),
+            )
+        }))?
+        .label("confirmed trunks (radius: spread)")
+        .legend(move |(x, y)| Circle::new((x, y), 5, trunk_c.stroke_width(2)));
+    if let Some(((ox, oy), (dx, dy))) = trial.row {
+        let l = (x1 - x0).max(y1 - y0);
+        let row_c = RGBColor(200, 60, 160);
+        chart
+            .draw_series(LineSeries::new(
+                [(ox - dx * l, oy - dy * l), (ox + dx * l, oy + dy * l)],
+                row_c.stroke_width(1),
+            ))?
+            .label("fitted row line")
+            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], row_c));
+    }
+    let goal_c = RGBColor(220, 30, 30);
+    chart
+        .draw_series(
+            trial
+                .goals
+                .iter()
+                .map(|g| Cross::new((g.goal.0, g.goal.1), 6, goal_c.stroke_width(2))),
+        )?
+        .label("waypoints")
+        .legend(move |(x, y)| Cross::new((x, y), 5, goal_c.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            trial.path_true.iter().copied(),
+            BLACK.stroke_width(2),
+        ))?
+        .label("true path")
+        .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], BLACK.stroke_width(2)));
+    let odom_c = RGBColor(240, 140, 0);
+    chart
+        .draw_series(LineSeries::new(
+            trial.path_odom.iter().copied(),
+            odom_c.stroke_width(1),
+        ))?
+        .label("estimated path (odometry)")
+        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], odom_c));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+
+    if histogram && !all_waypoint_errors.is_empty() {
+        let bin_cm = 0.5f64;
+        let max_cm = all_waypoint_errors.iter().copied().fold(0.0, f64::max) * 100.0;
+        let bins = ((max_cm / bin_cm).ceil() as usize).clamp(1, 200);
+        let mut counts = vec![0u32; bins];
+        for e in all_waypoint_errors {
+            let b = ((e * 100.0 / bin_cm) as usize).min(bins - 1);
+            counts[b] += 1;
+        }
+        let top_count = counts.iter().copied().max().unwrap_or(1);
+        let mut hc = ChartBuilder::on(&bottom)
+            .caption(
+                format!("waypoint error over {} trials", report.trials),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..(bins as f64 * bin_cm), 0u32..top_count + 1)?;
+        hc.configure_mesh()
+            .x_desc("waypoint error [cm]")
+            .y_desc("goals")
+            .draw()?;
+        hc.draw_series(counts.iter().enumerate().map(|(i, c)| {
+            Rectangle::new(
+                [(i as f64 * bin_cm, 0), ((i + 1) as f64 * bin_cm, *c)],
+                goal_c.mix(0.7).filled(),
+            )
+        }))?;
+    }
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,316 @@
+//! `report.json` (schema `vinepilot.report.v1`, documented in `docs/report.md`): what a run of
+//! the simulator measured, aggregated over its trials.
+
+use crate::scenario::Scenario;
+use crate::sim::Trial;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The schema identifier written into every report.
+pub const SCHEMA: &str = "vinepilot.report.v1";
+
+/// Summary statistics of a set of errors (all `None` when there are no samples).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Number of samples.
+    pub n: usize,
+    /// Mean.
+    pub mean: Option<f64>,
+    /// Population standard deviation.
+    pub std: Option<f64>,
+    /// 95th percentile (nearest rank).
+    pub p95: Option<f64>,
+    /// Largest.
+    pub max: Option<f64>,
+}
+
+/// Rounds to 0.1 mm (or 0.1 mrad): enough for every figure here, and stable across platforms.
+fn r4(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+impl Stats {
+    /// The statistics of `xs`.
+    pub fn of(xs: &[f64]) -> Stats {
+        if xs.is_empty() {
+            return Stats {
+                n: 0,
+                mean: None,
+                std: None,
+                p95: None,
+                max: None,
+            };
+        }
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let std = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let mut s = xs.to_vec();
+        s.sort_by(f64::total_cmp);
+        let rank = ((0.95 * n).ceil() as usize).clamp(1, s.len()) - 1;
+        Stats {
+            n: xs.len(),
+            mean: Some(r4(mean)),
+            std: Some(r4(std)),
+            p95: Some(r4(s[rank])),
+            max: Some(r4(s[s.len() - 1])),
+        }
+    }
+}
+
+/// A fault that fired.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FaultReport {
+    /// Trial index.
+    pub trial: u32,
+    /// What fired (`camera-loss`, ...).
+    pub kind: String,
+    /// When, seconds.
+    pub at_s: f64,
+}
+
+/// One trial's outcome.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrialReport {
+    /// Trial index.
+    pub trial: u32,
+    /// The trial's own seed.
+    pub seed: u64,
+    /// The state the mission ended in.
+    pub final_state: String,
+    /// Simulated time, seconds.
+    pub sim_s: f64,
+    /// What the navigator reported (skips, faults, how the row ended), in order.
+    pub reasons: Vec<String>,
+}
+
+/// One target vine in one trial.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VineReport {
+    /// Trial index.
+    pub trial: u32,
+    /// Vine index in the world.
+    pub vine: usize,
+    /// True position, metres.
+    pub x_m: f64,
+    /// True position, metres.
+    pub y_m: f64,
+    /// Visited (task done at it).
+    pub visited: bool,
+    /// Why it was skipped, if it was.
+    pub skip_reason: Option<String>,
+    /// Generated goal vs ideal goal, metres.
+    pub waypoint_error_m: Option<f64>,
+    /// True robot position at the task vs ideal goal, metres.
+    pub arrival_error_m: Option<f64>,
+    /// Goal heading vs true row heading, radians.
+    pub yaw_error_rad: Option<f64>,
+}
+
+/// Wall-clock figures (the only part of a report that is not a function of the inputs).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Timing {
+    /// Wall-clock time of the run, seconds.
+    pub wall_s: f64,
+    /// Target vines simulated per wall-clock second.
+    pub vines_per_s: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// `vinepilot.report.v1`.
+    pub schema: &'static str,
+    /// Scenario name.
+    pub scenario: String,
+    /// `robust` or `paper`.
+    pub profile: String,
+    /// The simulated robot (`aliengo`, `hyqreal`).
+    pub robot: String,
+    /// Its body length, metres.
+    pub robot_length_m: f64,
+    /// The run's seed.
+    pub seed: u64,
+    /// Number of trials.
+    pub trials: u32,
+    /// Target vines over all trials.
+    pub vines_total: usize,
+    /// Target vines visited.
+    pub vines_visited: usize,
+    /// Target vines skipped (with a reason).
+    pub vines_skipped: usize,
+    /// Goals for trunks that match no real vine within the gate.
+    pub false_waypoints: u32,
+    /// Generated goal vs ideal goal, metres.
+    pub waypoint_error_m: Stats,
+    /// True robot position at the task vs ideal goal, metres (what the paper measured).
+    pub arrival_error_m: Stats,
+    /// Goal heading vs true row heading, radians.
+    pub yaw_error_rad: Stats,
+    /// Faults that fired.
+    pub faults: Vec<FaultReport>,
+    /// How many trials ended in each state.
+    pub final_state: BTreeMap<String, u32>,
+    /// Each trial.
+    pub per_trial: Vec<TrialReport>,
+    /// Each target vine of each trial.
+    pub per_vine: Vec<VineReport>,
+    /// Wall-clock timing (`null` with `--no-timing`).
+    pub timing: Option<Timing>,
+}
+
+impl Report {
+    /// Aggregates `trials` (with their seeds) of `scenario` under `profile`.
+    pub fn build(
+        scenario: &Scenario,
+        profile: &str,
+        seed: u64,
+        trials: &[(u64, Trial)],
+        timing: Option<Timing>,
+    ) -> Report {
+        let (mut wp, mut arr, mut yaw) = (Vec::new(), Vec::new(), Vec::new());
+        let mut per_vine = Vec::new();
+        let mut per_trial = Vec::new();
+        let mut faults = Vec::new();
+        let mut final_state = BTreeMap::new();
+        let mut false_waypoints = 0;
+        for (i, (s, t)) in trials.iter().enumerate() {
+            let i = i as u32;
+            false_waypoints += t.false_waypoints;
+            *final_state
+                .entry(t.final_state.name().to_string())
+                .or_insert(0) += 1;
+            faults.extend(t.faults.iter().map(|(k, at)| {
+                FaultReport {
+                    trial: i,
+                    kind: serde_json::to_value(k)
+                        .ok()
+                        .and_then(|v| v.as_str().map(String::from))
+                        .unwrap_or_default(),
+                    at_s: r4(*at),
+                }
+            }));
+            per_trial.push(TrialReport {
+                trial: i,
+                seed: *s,
+                final_state: t.final_state.name().to_string(),
+                sim_s: r4(t.sim_s),
+                reasons: t.reasons.clone(),
+            });
+            for v in &t.vines {
+                wp.extend(v.waypoint_error_m);
+                arr.extend(v.arrival_error_m);
+                yaw.extend(v.yaw_error_rad);
+                let th = &t.truth.things[v.vine];
+                per_vine.push(VineReport {
+                    trial: i,
+                    vine: v.vine,
+                    x_m: r4(th.x),
+                    y_m: r4(th.y),
+                    visited: v.visited,
+                    skip_reason: v.skip.map(|r| format!("{r:?}")),
+                    waypoint_error_m: v.waypoint_error_m.map(r4),
+                    arrival_error_m: v.arrival_error_m.map(r4),
+                    yaw_error_rad: v.yaw_error_rad.map(r4),
+                });
+            }
+        }
+        Report {
+            schema: SCHEMA,
+            scenario: scenario.name.clone(),
+            profile: profile.to_string(),
+            robot: crate::sim::robot::Profile::of(scenario.robot)
+                .name
+                .to_string(),
+            robot_length_m: crate::sim::robot::Profile::of(scenario.robot).length_m,
+            seed,
+            trials: trials.len() as u32,
+            vines_total: per_vine.len(),
+            vines_visited: per_vine.iter().filter(|v| v.visited).count(),
+            vines_skipped: per_vine.iter().filter(|v| v.skip_reason.is_some()).count(),
+            false_waypoints,
+            waypoint_error_m: Stats::of(&wp),
+            arrival_error_m: Stats::of(&arr),
+            yaw_error_rad: Stats::of(&yaw),
+            faults,
+            final_state,
+            per_trial,
+            per_vine,
+            timing,
+        }
+    }
+
+    /// The report as pretty JSON with a trailing newline.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+        s.push('\n');
+        s
+    }
+
+    /// The key figures, one line each, for snapshots.
+    pub fn key_figures(&self) -> BTreeMap<&'static str, String> {
+        let f = |o: Option<f64>| o.map_or("-".to_string(), |v| format!("{v:.4}"));
+        let mut m = BTreeMap::new();
+        m.insert(
+            "vines",
+            format!(
+                "{} of {} visited, {} skipped",
+                self.vines_visited, self.vines_total, self.vines_skipped
+            ),
+        );
+        m.insert("false_waypoints", self.false_waypoints.to_string());
+        m.insert(
+            "waypoint_error_m",
+            format!(
+                "mean {} std {} p95 {} max {}",
+                f(self.waypoint_error_m.mean),
+                f(self.waypoint_error_m.std),
+                f(self.waypoint_error_m.p95),
+                f(self.waypoint_error_m.max)
+            ),
+        );
+        m.insert(
+            "arrival_error_m",
+            format!(
+                "mean {} std {} p95 {} max {}",
+                f(self.arrival_error_m.mean),
+                f(self.arrival_error_m.std),
+                f(self.arrival_error_m.p95),
+                f(self.arrival_error_m.max)
+            ),
+        );
+        m.insert(
+            "yaw_error_rad",
+            format!(
+                "mean {} max {}",
+                f(self.yaw_error_rad.mean),
+                f(self.yaw_error_rad.max)
+            ),
+        );
+        m.insert("final_state", format!("{:?}", self.final_state));
+        m.insert(
+            "faults",
+            self.faults
+                .iter()
+                .map(|f| format!("{}@{:.2}s", f.kind, f.at_s))
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_of_known_numbers() {
+        let s = Stats::of(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!((s.n, s.mean, s.max), (4, Some(2.5), Some(4.0)));
+        assert_eq!(s.std, Some(1.118));
+        assert_eq!(s.p95, Some(4.0));
+        let e = Stats::of(&[]);
+        assert_eq!((e.n, e.mean), (0, None));
+    }
+}

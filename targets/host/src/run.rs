@@ -1,0 +1,209 @@
+//! `vinepilot sim`: runs a scenario's trials (in parallel, each with its own seed, so the
+//! result is the same for any number of threads), writes `report.json` and `map.svg`, and
+//! prints a summary.
+
+use crate::report::{Report, Timing};
+use crate::scenario::Scenario;
+use crate::sim::{Trial, robot::Profile, run_trial};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::Path;
+use vinepilot_core::Config;
+use vinepilot_hal::fault::SplitMix64;
+
+/// What to run.
+pub struct RunSpec<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// `paper` or `robust`.
+    pub profile: &'a str,
+    /// The core configuration of that profile.
+    pub config: Config,
+    /// Trials.
+    pub trials: u32,
+    /// The run's seed.
+    pub seed: u64,
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    /// Include wall-clock timing in the report.
+    pub timing: bool,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// The seed of trial `i` of a run seeded `seed`.
+pub fn trial_seed(seed: u64, i: u32) -> u64 {
+    let mut g = SplitMix64::new(seed ^ (u64::from(i) << 32) ^ 0x5EED_0F71_21A1);
+    g.next_u64()
+}
+
+/// The configuration a scenario's trials run with: the profile's preset with the robot's `d`.
+pub fn config_for(scenario: &Scenario, base: Config) -> Config {
+    let mut c = base;
+    c.waypoint.offset_d_m = Profile::of(scenario.robot).offset_d_m;
+    c
+}
+
+/// Runs every trial; returns the report, the trials (with their seeds) and every waypoint error.
+pub fn run(spec: &RunSpec<'_>) -> Result<(Report, Vec<(u64, Trial)>), String> {
+    let cfg = config_for(spec.scenario, spec.config);
+    cfg.validate().map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(spec.threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let bar = if spec.progress && spec.trials > 1 {
+        let b = ProgressBar::new(u64::from(spec.trials));
+        b.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials ({eta})")
+                .unwrap_or(ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b.set_message(format!("{} ({})", spec.scenario.name, spec.profile));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let trials: Vec<(u64, Trial)> = pool.install(|| {
+        (0..spec.trials)
+            .into_par_iter()
+            .map(|i| {
+                let s = trial_seed(spec.seed, i);
+                let t = run_trial(spec.scenario, &cfg, s);
+                bar.inc(1);
+                (s, t)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let vines: usize = trials.iter().map(|(_, t)| t.vines.len()).sum();
+    let timing = spec.timing.then(|| Timing {
+        wall_s: (wall * 1e4).round() / 1e4,
+        vines_per_s: (vines as f64 / wall.max(1e-9)).round(),
+    });
+    let report = Report::build(spec.scenario, spec.profile, spec.seed, &trials, timing);
+    Ok((report, trials))
+}
+
+/// Writes `report.json` and `map.svg` into `out`.
+pub fn write_outputs(out: &Path, report: &Report, trials: &[(u64, Trial)]) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let json = out.join("report.json");
+    std::fs::write(&json, report.to_json())
+        .map_err(|e| format!("cannot write {}: {e}", json.display()))?;
+    let errors: Vec<f64> = trials
+        .iter()
+        .flat_map(|(_, t)| t.vines.iter().filter_map(|v| v.waypoint_error_m))
+        .collect();
+    if let Some((_, first)) = trials.first() {
+        let svg = out.join("map.svg");
+        crate::map::draw(&svg, first, report, &errors)
+            .map_err(|e| format!("cannot draw {}: {e}", svg.display()))?;
+    }
+    Ok(())
+}
+
+/// The summary table of one or more reports (side by side).
+pub fn summary(reports: &[&Report]) -> String {
+    let mut s = String::new();
+    let head: Vec<String> = reports
+        .iter()
+        .map(|r| format!("{} / {}", r.scenario, r.profile))
+        .collect();
+    let w = head.iter().map(String::len).max().unwrap_or(10).max(28);
+    s.push_str(&format!("{:<22}", ""));
+    for h in &head {
+        s.push_str(&format!(" {h:>w$}"));
+    }
+    s.push('\n');
+    let cm = |v: Option<f64>| v.map_or("-".into(), |v| format!("{:.1}", v * 100.0));
+    type Row<'r> = (&'r str, Box<dyn Fn(&Report) -> String>);
+    let rows: Vec<Row<'_>> = vec![
+        ("trials", Box::new(|r: &Report| r.trials.to_string())),
+        (
+            "vines visited",
+            Box::new(|r: &Report| {
+                format!(
+                    "{} / {} ({:.1} %)",
+                    r.vines_visited,
+                    r.vines_total,
+                    100.0 * r.vines_visited as f64 / r.vines_total.max(1) as f64
+                )
+            }),
+        ),
+        (
+            "vines skipped",
+            Box::new(|r: &Report| r.vines_skipped.to_string()),
+        ),
+        (
+            "false waypoints",
+            Box::new(|r: &Report| r.false_waypoints.to_string()),
+        ),
+        (
+            "waypoint error [cm]",
+            Box::new(move |r: &Report| {
+                format!(
+                    "{} ± {} (p95 {})",
+                    cm(r.waypoint_error_m.mean),
+                    cm(r.waypoint_error_m.std),
+                    cm(r.waypoint_error_m.p95)
+                )
+            }),
+        ),
+        (
+            "arrival error [cm]",
+            Box::new(move |r: &Report| {
+                format!(
+                    "{} ± {} (p95 {})",
+                    cm(r.arrival_error_m.mean),
+                    cm(r.arrival_error_m.std),
+                    cm(r.arrival_error_m.p95)
+                )
+            }),
+        ),
+        (
+            "yaw error [mrad]",
+            Box::new(|r: &Report| {
+                r.yaw_error_rad
+                    .mean
+                    .map_or("-".into(), |v| format!("{:.1}", v * 1000.0))
+            }),
+        ),
+        (
+            "final state",
+            Box::new(|r: &Report| {
+                r.final_state
+                    .iter()
+                    .map(|(k, v)| format!("{k} x{v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }),
+        ),
+        (
+            "wall time [s]",
+            Box::new(|r: &Report| {
+                r.timing
+                    .as_ref()
+                    .map_or("-".into(), |t| format!("{:.2}", t.wall_s))
+            }),
+        ),
+        (
+            "vines / s",
+            Box::new(|r: &Report| {
+                r.timing
+                    .as_ref()
+                    .map_or("-".into(), |t| format!("{:.0}", t.vines_per_s))
+            }),
+        ),
+    ];
+    for (name, f) in rows {
+        s.push_str(&format!("{name:<22}"));
+        for r in reports {
+            s.push_str(&format!(" {:>w$}", f(r)));
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,550 @@
+//! The simulator: a seeded, deterministic, faster-than-real-time vineyard that drives the real
+//! [`Navigator`] through the hal traits in lockstep.
+//!
+//! One trial: build the world (`world`), put the robot (`robot`) at the start of the first
+//! aisle and press `Start`; then every 100 ms of simulated time: move the robot toward its goal
+//! (walking model with arrival error; odometry with drift, `Locomotion`), feed the pose, feed a
+//! camera frame when one is due (`detector`), report goal and task progress, fire the faults
+//! that are due, and `Tick`. The commands the navigator returns drive the walking model and the
+//! tool. When a row is complete and aisles remain, the operator walks the robot round the
+//! headland into the next aisle and presses `Start` again. The trial ends in `RowComplete` after
+//! the last aisle, in `EStopped`, or at `max_time_s`. Everything random comes from the trial's
+//! seed, so a trial is a pure function of (scenario, profile, seed).
+
+pub mod detector;
+pub mod robot;
+pub mod world;
+
+use crate::scenario::{FaultKind, Scenario};
+use detector::{Detector, Oracle};
+use robot::Profile;
+use vinepilot_core::cluster::{SkipReason, TrunkId, Visit};
+use vinepilot_core::mission::{Command, Event, Reason, StateId};
+use vinepilot_core::waypoint::Goal;
+use vinepilot_core::{Config, Duration, Instant, Navigator, Point2, Pose2};
+use vinepilot_hal::fault::SplitMix64;
+use vinepilot_hal::{ErrorKind, Locomotion, MotionStatus, TaskStatus, TaskTool};
+use world::Truth;
+
+/// The simulator's control period, milliseconds (10 Hz: the navigator's control rate).
+pub const STEP_MS: u64 = 100;
+
+/// A seeded random source with the draws the simulator needs.
+pub struct Rng(SplitMix64);
+
+impl Rng {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Approximately standard normal: the sum of four uniforms (16 bits each, from one draw),
+    /// centred and scaled to unit variance (Irwin–Hall; tails end at ±3.46 σ). Cheap enough for
+    /// per-pixel depth noise, and deterministic.
+    pub fn gauss(&mut self) -> f64 {
+        let b = self.0.next_u64();
+        let sum: u64 = (0..4).map(|k| (b >> (16 * k)) & 0xFFFF).sum();
+        (sum as f64 / 65536.0 - 2.0) * 3f64.sqrt()
+    }
+    /// An independent generator derived from this one.
+    pub fn fork(&mut self) -> SplitMix64 {
+        SplitMix64::new(self.0.next_u64())
+    }
+}
+
+/// The walking robot: its true pose, its odometry, and the goal it walks to.
+pub struct Walker {
+    /// True pose in the world (x, y metres, yaw radians).
+    pub truth: (f64, f64, f64),
+    /// Odometry pose (what the robot believes), in `odom`.
+    pub odom: (f64, f64, f64),
+    target: Option<(f64, f64, f64)>,
+    failing: u32,
+    fail_timer_ms: u64,
+    status: MotionStatus,
+    profile: Profile,
+    scale: f64,
+    yaw_bias_per_m: f64,
+    rng: Rng,
+}
+
+impl Walker {
+    fn new(start: (f64, f64, f64), profile: Profile, rng: &mut Rng) -> Self {
+        let mut own = Rng(rng.fork());
+        let scale = 1.0 + own.gauss() * profile.drift_scale;
+        let yaw_bias_per_m = own.gauss() * profile.drift_yaw_per_m;
+        Self {
+            truth: start,
+            odom: start,
+            target: None,
+            failing: 0,
+            fail_timer_ms: 0,
+            status: MotionStatus::Idle,
+            profile,
+            scale,
+            yaw_bias_per_m,
+            rng: own,
+        }
+    }
+
+    fn odom_pose(&self) -> Pose2 {
+        Pose2::new(self.odom.0 as f32, self.odom.1 as f32, self.odom.2 as f32)
+    }
+
+    /// Moves for `dt_s` seconds toward the target: the odometry reaches it, the true pose
+    /// follows with the odometry's scale and heading errors.
+    fn update(&mut self, dt_s: f64) {
+        if self.status != MotionStatus::Moving {
+            return;
+        }
+        if self.failing > 0 {
+            self.fail_timer_ms += (dt_s * 1000.0) as u64;
+            if self.fail_timer_ms >= 1000 {
+                self.failing -= 1;
+                self.status = MotionStatus::Failed;
+                self.target = None;
+            }
+            return;
+        }
+        let Some((gx, gy, gyaw)) = self.target else {
+            return;
+        };
+        let (ox, oy, oyaw) = self.odom;
+        let (dx, dy) = (gx - ox, gy - oy);
+        let dist = dx.hypot(dy);
+        let step = (self.profile.speed_mps * dt_s).min(dist);
+        let (mx, my) = if dist > 1e-9 {
+            (dx / dist * step, dy / dist * step)
+        } else {
+            (0.0, 0.0)
+        };
+        let dyaw = vinepilot_core::geometry::wrap_angle((gyaw - oyaw) as f32) as f64;
+        let turn = dyaw.clamp(
+            -self.profile.yaw_rate_rps * dt_s,
+            self.profile.yaw_rate_rps * dt_s,
+        );
+        self.odom = (ox + mx, oy + my, oyaw + turn);
+        // The same motion, in the body frame, happens to the true robot with the odometry's errors.
+        let (c, s) = (oyaw.cos(), oyaw.sin());
+        let (bx, by) = (c * mx + s * my, -s * mx + c * my);
+        let (tx, ty, tyaw) = self.truth;
+        let (tc, ts) = (tyaw.cos(), tyaw.sin());
+        let k = self.scale;
+        self.truth = (
+            tx + k * (tc * bx - ts * by),
+            ty + k * (ts * bx + tc * by),
+            tyaw + turn + self.yaw_bias_per_m * step,
+        );
+        if dist - step < 1e-6 && (dyaw - turn).abs() < 1e-6 {
+            self.status = MotionStatus::Reached;
+            self.target = None;
+        }
+    }
+
+    /// Moves the odometry frame by (`dx`, `dy`) metres: an odometry jump; the robot stays put.
+    fn jump(&mut self, dx: f64, dy: f64) {
+        self.odom.0 += dx;
+        self.odom.1 += dy;
+        if let Some(t) = &mut self.target {
+            t.0 += dx;
+            t.1 += dy;
+        }
+    }
+}
+
+impl Locomotion for Walker {
+    type Error = ErrorKind;
+    fn go_to(&mut self, goal: &Goal) -> Result<(), ErrorKind> {
+        if !goal.pose.is_finite() {
+            return Err(ErrorKind::Rejected);
+        }
+        // The walking controller stops near, not at, the goal: arrival error per axis.
+        let sigma = if goal.trunk.is_some() {
+            self.profile.arrival_sigma_m
+        } else {
+            0.0
+        };
+        let (ex, ey) = (self.rng.gauss() * sigma, self.rng.gauss() * sigma);
+        self.target = Some((
+            goal.pose.x as f64 + ex,
+            goal.pose.y as f64 + ey,
+            goal.pose.yaw as f64,
+        ));
+        self.status = MotionStatus::Moving;
+        self.fail_timer_ms = 0;
+        Ok(())
+    }
+    fn stop(&mut self) -> Result<(), ErrorKind> {
+        self.target = None;
+        self.status = MotionStatus::Idle;
+        Ok(())
+    }
+    fn status(&mut self) -> Result<MotionStatus, ErrorKind> {
+        let s = self.status;
+        if matches!(s, MotionStatus::Reached | MotionStatus::Failed) {
+            self.status = MotionStatus::Idle;
+        }
+        Ok(s)
+    }
+}
+
+/// The tool: a task takes `duration`, and fails while failures are scheduled.
+pub struct Tool {
+    running: Option<(TrunkId, Instant)>,
+    duration: Duration,
+    failing: u32,
+    now: Instant,
+}
+
+impl TaskTool for Tool {
+    type Error = ErrorKind;
+    fn start(&mut self, trunk: TrunkId) -> Result<(), ErrorKind> {
+        self.running = Some((trunk, self.now));
+        Ok(())
+    }
+    fn abort(&mut self) -> Result<(), ErrorKind> {
+        self.running = None;
+        Ok(())
+    }
+    fn status(&mut self) -> Result<TaskStatus, ErrorKind> {
+        let Some((_, since)) = self.running else {
+            return Ok(TaskStatus::Idle);
+        };
+        if self.now.saturating_since(since) < self.duration {
+            return Ok(TaskStatus::Running);
+        }
+        self.running = None;
+        if self.failing > 0 {
+            self.failing -= 1;
+            Ok(TaskStatus::Failed)
+        } else {
+            Ok(TaskStatus::Done)
+        }
+    }
+}
+
+/// One generated goal and how good it was.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoalRecord {
+    /// The trunk it serves.
+    pub trunk: u32,
+    /// The goal, in the world frame (x, y, yaw).
+    pub goal: (f64, f64, f64),
+    /// The true vine it was matched to (index into the truth), if any within the gate.
+    pub vine: Option<usize>,
+}
+
+/// What a trial produced.
+#[derive(Clone, Debug)]
+pub struct Trial {
+    /// The world.
+    pub truth: Truth,
+    /// Every goal issued for a trunk (the first per trunk).
+    pub goals: Vec<GoalRecord>,
+    /// Per target vine: visited?, skip reason, waypoint error (m), arrival error (m), yaw error (rad).
+    pub vines: Vec<VineResult>,
+    /// Waypoints (trunk goals) that matched no real vine.
+    pub false_waypoints: u32,
+    /// The state the trial ended in.
+    pub final_state: StateId,
+    /// The faults that fired, with the time (s).
+    pub faults: Vec<(FaultKind, f64)>,
+    /// The reasons the navigator reported, in order.
+    pub reasons: Vec<String>,
+    /// The robot's true and estimated paths (x, y), sampled every 0.5 s.
+    pub path_true: Vec<(f64, f64)>,
+    /// The estimated path, in the world frame at the start (odometry).
+    pub path_odom: Vec<(f64, f64)>,
+    /// Observations (x, y) in `odom`, sampled.
+    pub observations: Vec<(f64, f64)>,
+    /// Confirmed trunks at the end: (x, y, spread m, visit).
+    pub trunks: Vec<(f64, f64, f64, Visit)>,
+    /// The final row line: origin and direction.
+    pub row: Option<((f64, f64), (f64, f64))>,
+    /// Simulated seconds.
+    pub sim_s: f64,
+}
+
+/// The result for one target vine.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VineResult {
+    /// Index into the truth.
+    pub vine: usize,
+    /// A trunk matched to it was visited.
+    pub visited: bool,
+    /// Why it was skipped, if it was.
+    pub skip: Option<SkipReason>,
+    /// Generated goal vs the ideal goal from the true vine, metres.
+    pub waypoint_error_m: Option<f64>,
+    /// True robot position at the task vs the ideal goal, metres.
+    pub arrival_error_m: Option<f64>,
+    /// Goal heading vs the true row heading, radians.
+    pub yaw_error_rad: Option<f64>,
+}
+
+/// The world-frame position of odometry point `p`, given the current true and odometry poses.
+fn odom_to_world(p: (f64, f64), truth: (f64, f64, f64), odom: (f64, f64, f64)) -> (f64, f64) {
+    let d = truth.2 - odom.2;
+    let (c, s) = (d.cos(), d.sin());
+    let (dx, dy) = (p.0 - odom.0, p.1 - odom.1);
+    (truth.0 + c * dx - s * dy, truth.1 + s * dx + c * dy)
+}
+
+/// Runs one trial of `scenario` with `cfg` (the profile's offset `d` already applied) and `seed`.
+pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
+    let mut rng = Rng::new(seed);
+    let truth = Truth::build(&scenario.world, &mut rng.fork());
+    let profile = Profile::of(scenario.robot);
+    let mut nav =
+        Navigator::new(*cfg).expect("the simulator's configuration is validated before trials run");
+    let mut walker = Walker::new(truth.aisles[0].start, profile, &mut rng);
+    let mut tool = Tool {
+        running: None,
+        duration: Duration::from_micros((scenario.task.duration_s * 1e6) as u64),
+        failing: 0,
+        now: Instant::ZERO,
+    };
+    let mut detector = Oracle::new(&truth, &scenario.camera, &profile, &cfg.depth);
+    let gate = cfg.cluster.gate_radius_m as f64;
+    let offset_d = cfg.waypoint.offset_d_m as f64;
+    let frame_every = ((1000.0 / scenario.camera.frame_hz) as u64 / STEP_MS).max(1);
+    let max_steps = (scenario.max_time_s * 1000.0) as u64 / STEP_MS;
+
+    let mut out = Trial {
+        truth: truth.clone(),
+        goals: Vec::new(),
+        vines: Vec::new(),
+        false_waypoints: 0,
+        final_state: StateId::Idle,
+        faults: Vec::new(),
+        reasons: Vec::new(),
+        path_true: Vec::new(),
+        path_odom: Vec::new(),
+        observations: Vec::new(),
+        trunks: Vec::new(),
+        row: None,
+        sim_s: 0.0,
+    };
+    let mut goal_of: std::collections::BTreeMap<u32, GoalRecord> = Default::default();
+    let mut arrival: std::collections::BTreeMap<u32, f64> = Default::default();
+    let mut pending_faults: Vec<_> = scenario.faults.clone();
+    pending_faults.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let mut blind_until = 0.0f64;
+    let mut aisle = 0usize;
+    let mut cmds: Vec<Command> = Vec::new();
+
+    let mut t = Instant::ZERO;
+    cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
+    cmds.extend_from_slice(nav.step(t, &Event::Start));
+    for k in 0..max_steps {
+        // Act on what the navigator said.
+        for c in cmds.drain(..) {
+            match c {
+                Command::GoTo(g) => {
+                    if let Some(id) = g.trunk {
+                        let w = odom_to_world(
+                            (g.pose.x as f64, g.pose.y as f64),
+                            walker.truth,
+                            walker.odom,
+                        );
+                        let yaw = g.pose.yaw as f64 + (walker.truth.2 - walker.odom.2);
+                        // Which real vine does the goal's trunk stand for?
+                        let trunk = nav
+                            .table()
+                            .get(id)
+                            .map(|t| t.position())
+                            .unwrap_or_default();
+                        let tw = odom_to_world(
+                            (trunk.x as f64, trunk.y as f64),
+                            walker.truth,
+                            walker.odom,
+                        );
+                        let vine = nearest_target(&truth, tw, gate);
+                        goal_of.entry(id.0).or_insert(GoalRecord {
+                            trunk: id.0,
+                            goal: (w.0, w.1, yaw),
+                            vine,
+                        });
+                    }
+                    let _ = walker.go_to(&g);
+                }
+                Command::Stop => {
+                    let _ = walker.stop();
+                }
+                Command::StartTask(id) => {
+                    if let Some(r) = goal_of.get(&id.0)
+                        && let Some(v) = r.vine
+                    {
+                        let ideal = truth.ideal_goal(&truth.things[v], offset_d);
+                        arrival
+                            .entry(id.0)
+                            .or_insert((walker.truth.0 - ideal.0).hypot(walker.truth.1 - ideal.1));
+                    }
+                    let _ = tool.start(id);
+                }
+                Command::AbortTask => {
+                    let _ = tool.abort();
+                }
+                Command::Scan => {}
+                Command::Status(s) => {
+                    if let Some(r) = s.reason {
+                        out.reasons.push(describe(r));
+                    }
+                }
+            }
+        }
+        let state = nav.state();
+        if state == StateId::EStopped && walker.status == MotionStatus::Idle {
+            break;
+        }
+        if state == StateId::RowComplete {
+            aisle += 1;
+            if aisle >= truth.aisles.len() {
+                break;
+            }
+            // The operator walks the robot round the headland into the next aisle.
+            let a = truth.aisles[aisle];
+            let (dx, dy, dyaw) = (
+                a.start.0 - walker.truth.0,
+                a.start.1 - walker.truth.1,
+                a.start.2 - walker.truth.2,
+            );
+            let d = walker.odom.2 - walker.truth.2;
+            let (c, s) = (d.cos(), d.sin());
+            walker.truth = a.start;
+            walker.odom = (
+                walker.odom.0 + c * dx - s * dy,
+                walker.odom.1 + s * dx + c * dy,
+                walker.odom.2 + dyaw,
+            );
+            t = t + Duration::from_secs(20);
+            cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
+            cmds.extend_from_slice(nav.step(t, &Event::Start));
+            continue;
+        }
+
+        t = t + Duration::from_millis(STEP_MS);
+        tool.now = t;
+        let secs = t.as_micros() as f64 / 1e6;
+        walker.update(STEP_MS as f64 / 1000.0);
+
+        // Faults that are due.
+        while pending_faults.first().is_some_and(|f| f.at_s <= secs) {
+            let f = pending_faults.remove(0);
+            out.faults.push((f.kind, secs));
+            match f.kind {
+                FaultKind::CameraLoss => blind_until = secs + f.duration_s,
+                FaultKind::GoalFailure => walker.failing += f.count,
+                FaultKind::TaskFailure => tool.failing += f.count,
+                FaultKind::OdometryJump => walker.jump(0.0, f.jump_m),
+                FaultKind::Estop => cmds.extend_from_slice(nav.step(t, &Event::EStop)),
+            }
+        }
+        detector.blind = secs < blind_until;
+
+        cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
+        if k % frame_every == 0 {
+            let frame = detector.frame(t, walker.truth, walker.odom_pose(), &mut rng);
+            if k % (frame_every * 5) == 0 {
+                out.observations.extend(
+                    frame
+                        .observations
+                        .iter()
+                        .map(|o| (o.position.x as f64, o.position.y as f64)),
+                );
+            }
+            cmds.extend_from_slice(nav.step(
+                t,
+                &Event::Observations {
+                    batch: &frame.observations,
+                    depth_ok: frame.depth_ok,
+                },
+            ));
+        }
+        match walker.status() {
+            Ok(MotionStatus::Reached) => cmds.extend_from_slice(nav.step(t, &Event::GoalReached)),
+            Ok(MotionStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::GoalFailed)),
+            _ => {}
+        }
+        match tool.status() {
+            Ok(TaskStatus::Done) => cmds.extend_from_slice(nav.step(t, &Event::TaskDone)),
+            Ok(TaskStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::TaskFailed)),
+            _ => {}
+        }
+        cmds.extend_from_slice(nav.step(t, &Event::Tick));
+        if k % (500 / STEP_MS) == 0 {
+            out.path_true.push((walker.truth.0, walker.truth.1));
+            out.path_odom.push((walker.odom.0, walker.odom.1));
+        }
+    }
+    out.sim_s = t.as_micros() as f64 / 1e6;
+    out.final_state = nav.state();
+
+    // Score: every target vine, by the trunks matched to it.
+    let table = nav.table();
+    let trunk_world =
+        |p: Point2| odom_to_world((p.x as f64, p.y as f64), walker.truth, walker.odom);
+    for tr in table.confirmed() {
+        let w = trunk_world(tr.position());
+        out.trunks
+            .push((w.0, w.1, tr.spread_m() as f64, tr.visit()));
+    }
+    if let Some(r) = nav.row() {
+        let o = trunk_world(r.primary.origin);
+        out.row = Some((o, (r.primary.dir.0 as f64, r.primary.dir.1 as f64)));
+    }
+    out.false_waypoints = goal_of.values().filter(|g| g.vine.is_none()).count() as u32;
+    out.goals = goal_of.values().cloned().collect();
+    for (vi, vine) in truth.targets() {
+        let ideal = truth.ideal_goal(vine, offset_d);
+        let mut res = VineResult {
+            vine: vi,
+            visited: false,
+            skip: None,
+            waypoint_error_m: None,
+            arrival_error_m: None,
+            yaw_error_rad: None,
+        };
+        for g in goal_of.values().filter(|g| g.vine == Some(vi)) {
+            res.waypoint_error_m
+                .get_or_insert((g.goal.0 - ideal.0).hypot(g.goal.1 - ideal.1));
+            res.yaw_error_rad.get_or_insert(
+                (vinepilot_core::geometry::wrap_angle((g.goal.2 - ideal.2) as f32) as f64).abs(),
+            );
+            match table.get(TrunkId(g.trunk)).map(|t| t.visit()) {
+                Some(Visit::Visited) => {
+                    res.visited = true;
+                    res.arrival_error_m = arrival.get(&g.trunk).copied();
+                }
+                Some(Visit::Skipped(why)) => res.skip = Some(why),
+                _ => {}
+            }
+        }
+        if res.visited {
+            res.skip = None;
+        }
+        out.vines.push(res);
+    }
+    out
+}
+
+/// The target vine nearest to world point `p` within `gate` metres.
+fn nearest_target(truth: &Truth, p: (f64, f64), gate: f64) -> Option<usize> {
+    truth
+        .targets()
+        .map(|(i, v)| (i, (v.x - p.0).hypot(v.y - p.1)))
+        .filter(|(_, d)| *d <= gate)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
+/// A reason as a short string for reports.
+pub fn describe(r: Reason) -> String {
+    match r {
+        Reason::Skipped { trunk, why } => format!("skipped {trunk}: {why:?}"),
+        other => format!("{other:?}"),
+    }
+}
