@@ -210,26 +210,42 @@ impl<'a> DepthImage<'a> {
         if mask.is_some() && mask_row.is_none() {
             return;
         }
-        let mut keep = mask_row.into_iter().flatten().map(|&m| m != 0);
-        let mut visit = |z: f32| {
-            if mask_row.is_none() || keep.next().unwrap_or(false) {
-                f(z)
+        // One tight loop per (sample type, masked or not): this runs for every depth pixel.
+        match (self.samples, mask_row) {
+            (Samples::Metres(d), None) => {
+                d.get(start..end).unwrap_or(&[]).iter().for_each(|&z| f(z))
             }
-        };
-        match self.samples {
-            Samples::Metres(d) => d
+            (Samples::Metres(d), Some(m)) => {
+                for (&z, &k) in d.get(start..end).unwrap_or(&[]).iter().zip(m) {
+                    if k != 0 {
+                        f(z)
+                    }
+                }
+            }
+            (
+                Samples::Raw {
+                    data,
+                    metres_per_unit,
+                },
+                None,
+            ) => data
                 .get(start..end)
-                .into_iter()
-                .flatten()
-                .for_each(|&z| visit(z)),
-            Samples::Raw {
-                data,
-                metres_per_unit,
-            } => data
-                .get(start..end)
-                .into_iter()
-                .flatten()
-                .for_each(|&r| visit(r as f32 * metres_per_unit)),
+                .unwrap_or(&[])
+                .iter()
+                .for_each(|&r| f(r as f32 * metres_per_unit)),
+            (
+                Samples::Raw {
+                    data,
+                    metres_per_unit,
+                },
+                Some(m),
+            ) => {
+                for (&r, &k) in data.get(start..end).unwrap_or(&[]).iter().zip(m) {
+                    if k != 0 {
+                        f(r as f32 * metres_per_unit)
+                    }
+                }
+            }
         }
     }
 
@@ -354,7 +370,7 @@ pub fn window_median(
     cfg: &DepthConfig,
 ) -> Result<DepthSample, DepthError> {
     let (rect, half, count) = grow(img, x, y, cfg, |_| {})?;
-    let z = median_of(img, rect, None, &cfg.range, count).ok_or(DepthError::NoValidDepth)?;
+    let (z, _) = median_of(img, rect, None, &cfg.range).ok_or(DepthError::NoValidDepth)?;
     Ok(DepthSample {
         z_m: z,
         support_px: count,
@@ -382,16 +398,10 @@ pub fn mask_median(
         y1: roi.y1.min(img.height - 1),
         ..roi
     };
-    let mut count = 0u32;
-    img.visit_rect(roi, Some(mask), &mut |z| {
-        if range.accepts(z) {
-            count = count.saturating_add(1);
-        }
-    });
+    let (z, count) = median_of(img, roi, Some(mask), range).ok_or(DepthError::NoValidDepth)?;
     if count < min_support.max(1) {
         return Err(DepthError::NoValidDepth);
     }
-    let z = median_of(img, roi, Some(mask), range, count).ok_or(DepthError::NoValidDepth)?;
     Ok(DepthSample {
         z_m: z,
         support_px: count,
@@ -399,41 +409,55 @@ pub fn mask_median(
     })
 }
 
-/// Median of the valid depths of `rect` (masked), of which there are `count`, using at most
-/// [`MAX_MEDIAN_SAMPLES`] taken with stride `ceil(count / MAX_MEDIAN_SAMPLES)`.
+/// Median of the valid depths of `rect` (masked) and how many there are. All of them are used
+/// when there are at most [`MAX_MEDIAN_SAMPLES`] (one pass); otherwise a second pass takes every
+/// `ceil(count / MAX_MEDIAN_SAMPLES)`-th. The median is found by selection (O(n)), not sorting.
 fn median_of(
     img: &DepthImage<'_>,
     rect: PixelRect,
     mask: Option<&Mask<'_>>,
     range: &DepthRange,
-    count: u32,
-) -> Option<f32> {
-    let stride = (count as usize).div_ceil(MAX_MEDIAN_SAMPLES).max(1);
+) -> Option<(f32, u32)> {
     let mut buf = [0.0f32; MAX_MEDIAN_SAMPLES];
-    let (mut n, mut seen) = (0usize, 0usize);
+    let (mut n, mut count) = (0usize, 0u32);
     img.visit_rect(rect, mask, &mut |z| {
         if range.accepts(z) {
-            if seen % stride == 0
-                && let Some(slot) = buf.get_mut(n)
-            {
+            if let Some(slot) = buf.get_mut(n) {
                 *slot = z;
                 n += 1;
             }
-            seen += 1;
+            count = count.saturating_add(1);
         }
     });
+    if count as usize > MAX_MEDIAN_SAMPLES {
+        let stride = (count as usize).div_ceil(MAX_MEDIAN_SAMPLES);
+        let mut seen = 0usize;
+        n = 0;
+        img.visit_rect(rect, mask, &mut |z| {
+            if range.accepts(z) {
+                if seen % stride == 0
+                    && let Some(slot) = buf.get_mut(n)
+                {
+                    *slot = z;
+                    n += 1;
+                }
+                seen += 1;
+            }
+        });
+    }
     let samples = buf.get_mut(..n)?;
     if samples.is_empty() {
         return None;
     }
-    samples.sort_unstable_by(f32::total_cmp);
     let mid = samples.len() / 2;
-    let hi = *samples.get(mid)?;
-    if samples.len() % 2 == 1 {
-        Some(hi)
+    let odd = samples.len() % 2 == 1;
+    let (left, hi, _) = samples.select_nth_unstable_by(mid, f32::total_cmp);
+    let hi = *hi;
+    if odd {
+        Some((hi, count))
     } else {
-        let lo = *samples.get(mid - 1)?;
-        Some(lo + (hi - lo) * 0.5)
+        let lo = left.iter().copied().max_by(f32::total_cmp)?;
+        Some((lo + (hi - lo) * 0.5, count))
     }
 }
 

@@ -16,7 +16,7 @@
 //! nalgebra is built with `libm-force`, so rotations give the same bits on every target.
 
 use core::f32::consts::PI;
-use nalgebra::{Isometry3, Point3 as NaPoint3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3 as NaPoint3, Translation3, UnitQuaternion, Vector3};
 
 /// A coordinate frame of REP 105 that the core knows about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -155,12 +155,18 @@ impl Pose2 {
     /// The `base_link → odom` transform of a robot at this pose (planar: z = 0, no roll or
     /// pitch).
     pub fn base_to_odom(self) -> Result<Transform, GeometryError> {
-        Transform::from_xyz_rpy(
-            Frame::BaseLink,
-            Frame::Odom,
-            [self.x, self.y, 0.0],
-            [0.0, 0.0, self.yaw],
-        )
+        if !self.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        // A pure yaw: one sine and cosine (the same rotation as from_euler_angles(0, 0, yaw)).
+        Ok(Transform {
+            iso: Isometry3::from_parts(
+                Translation3::new(self.x, self.y, 0.0),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw),
+            ),
+            from: Frame::BaseLink,
+            to: Frame::Odom,
+        })
     }
 }
 
@@ -409,6 +415,26 @@ mod tests {
             Transform::identity(Frame::Odom).apply(Point3::new(1.0, 2.0, 3.0)),
             Point3::new(1.0, 2.0, 3.0)
         );
+    }
+
+    #[test]
+    fn base_to_odom_is_the_yaw_only_transform() {
+        for yaw in [0.0f32, 0.3, -2.0, 3.1] {
+            let a = Pose2::new(1.0, -2.0, yaw).base_to_odom().unwrap();
+            let b = Transform::from_xyz_rpy(
+                Frame::BaseLink,
+                Frame::Odom,
+                [1.0, -2.0, 0.0],
+                [0.0, 0.0, yaw],
+            )
+            .unwrap();
+            let p = Point3::new(0.7, -0.4, 0.2);
+            let (qa, qb) = (a.apply(p), b.apply(p));
+            assert!(
+                close(qa.x, qb.x, 1e-6) && close(qa.y, qb.y, 1e-6) && close(qa.z, qb.z, 1e-6),
+                "{yaw}"
+            );
+        }
     }
 
     #[test]

@@ -127,10 +127,16 @@ impl<'a> Oracle<'a> {
                 let on_trunk = trunk_px == 0 || (px - PATCH as i64 / 2).abs() <= half;
                 mask[i] = if on_trunk { 255 } else { 0 };
                 let zt = if on_trunk { z + bias } else { z + 2.0 };
-                depth[i] = if rng.unit() < c.hole_fraction {
+                // One draw a pixel: 16 bits decide a hole, 48 bits make the noise (three
+                // uniforms, centred and scaled to unit variance).
+                let b = rng.bits();
+                let hole = ((b & 0xFFFF) as f64) < c.hole_fraction * 65536.0;
+                let n = (((b >> 16) & 0xFFFF) + ((b >> 32) & 0xFFFF) + (b >> 48)) as f64 / 65536.0
+                    - 1.5;
+                depth[i] = if hole {
                     f32::NAN
                 } else {
-                    (zt + rng.gauss() * c.depth_noise_m * zt * zt) as f32
+                    (zt + 2.0 * n * c.depth_noise_m * zt * zt) as f32
                 };
             }
         }

@@ -49,6 +49,10 @@ impl Rng {
         let sum: u64 = (0..4).map(|k| (b >> (16 * k)) & 0xFFFF).sum();
         (sum as f64 / 65536.0 - 2.0) * 3f64.sqrt()
     }
+    /// 64 random bits.
+    pub fn bits(&mut self) -> u64 {
+        self.0.next_u64()
+    }
     /// An independent generator derived from this one.
     pub fn fork(&mut self) -> SplitMix64 {
         SplitMix64::new(self.0.next_u64())
@@ -266,6 +270,10 @@ pub struct Trial {
     pub row: Option<((f64, f64), (f64, f64))>,
     /// Simulated seconds.
     pub sim_s: f64,
+    /// The last status the navigator reported.
+    pub last_status: Option<vinepilot_core::mission::Status>,
+    /// The robot stood still at the end (no goal, no task).
+    pub stopped: bool,
 }
 
 /// The result for one target vine.
@@ -327,6 +335,8 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
         trunks: Vec::new(),
         row: None,
         sim_s: 0.0,
+        last_status: None,
+        stopped: false,
     };
     let mut goal_of: std::collections::BTreeMap<u32, GoalRecord> = Default::default();
     let mut arrival: std::collections::BTreeMap<u32, f64> = Default::default();
@@ -390,6 +400,7 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
                 }
                 Command::Scan => {}
                 Command::Status(s) => {
+                    out.last_status = Some(s);
                     if let Some(r) = s.reason {
                         out.reasons.push(describe(r));
                     }
@@ -481,6 +492,7 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
         }
     }
     out.sim_s = t.as_micros() as f64 / 1e6;
+    out.stopped = walker.target.is_none() && tool.running.is_none();
     out.final_state = nav.state();
 
     // Score: every target vine, by the trunks matched to it.

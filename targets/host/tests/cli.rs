@@ -1,0 +1,101 @@
+//! The command line: bad scenario input is a one-line error with file, line and column and exit
+//! code 2; a good run writes both files.
+use std::process::Command;
+
+fn vinepilot(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_vinepilot"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("vinepilot-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
+    let d = scratch("bad");
+    let cases = [
+        (
+            "syntax.toml",
+            "schema = 1\nname = \"x\nrobot = \"hyqreal\"\n",
+            ":2:",
+        ),
+        (
+            "unknown.toml",
+            "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nvines = 3\n",
+            ":5:1: unknown field `vines`",
+        ),
+        (
+            "impossible.toml",
+            "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacing_m = 0\n",
+            ":5:13: must be a finite number > 0",
+        ),
+        (
+            "robot.toml",
+            "schema = 1\nname = \"x\"\nrobot = \"spot\"\n",
+            ":3:9:",
+        ),
+    ];
+    for (file, text, want) in cases {
+        let p = d.join(file);
+        std::fs::write(&p, text).unwrap();
+        let out = vinepilot(&[
+            "sim",
+            "--scenario",
+            p.to_str().unwrap(),
+            "--out",
+            d.join("out").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{file}: one line: {err}");
+        assert!(
+            err.contains(&format!("{}{want}", p.display())),
+            "{file}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{file}: {err}");
+    }
+    let missing = vinepilot(&["sim", "--scenario", "no-such-scenario"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("built-in scenarios are"));
+    let show = vinepilot(&["scenarios", "show", "nope"]);
+    assert_eq!(show.status.code(), Some(2));
+}
+
+#[test]
+fn a_run_writes_the_report_and_the_map() {
+    let d = scratch("good");
+    let out = vinepilot(&[
+        "sim",
+        "--scenario",
+        "hyqreal-lab",
+        "--trials",
+        "2",
+        "--no-timing",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["schema"], "vinepilot.report.v1");
+    assert_eq!(report["trials"], 2);
+    assert!(report["timing"].is_null());
+    let svg = std::fs::read_to_string(d.join("map.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("true vines") && svg.contains("waypoint error"),
+        "map.svg with legend and histogram"
+    );
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(summary.contains("vines visited"), "{summary}");
+    let shown = vinepilot(&["scenarios", "show", "fog"]);
+    assert!(String::from_utf8_lossy(&shown.stdout).contains("fog_visibility_m"));
+}

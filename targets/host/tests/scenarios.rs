@@ -1,0 +1,108 @@
+//! Every built-in scenario, run with its own fixed seed, against a snapshot of its key figures;
+//! the fault scenarios end stopped, report the fault, and lose no trunk silently; a report is
+//! byte-identical on one and on two threads.
+use vinepilot::run::{RunSpec, run};
+use vinepilot::scenario::{BUILT_IN, Scenario};
+use vinepilot_core::Config;
+use vinepilot_core::mission::StateId;
+
+fn spec(s: &Scenario, threads: usize) -> RunSpec<'_> {
+    RunSpec {
+        scenario: s,
+        profile: "robust",
+        config: Config::robust(),
+        trials: s.trials,
+        seed: s.seed,
+        threads,
+        timing: false,
+        progress: false,
+    }
+}
+
+#[test]
+fn every_built_in_scenario_matches_its_snapshot() {
+    for (name, _) in BUILT_IN {
+        let s = Scenario::load(name).unwrap();
+        let (report, _) = run(&spec(&s, 2)).unwrap();
+        insta::assert_json_snapshot!(format!("scenario_{name}"), report.key_figures());
+    }
+}
+
+#[test]
+fn fault_scenarios_end_stopped_report_the_fault_and_lose_no_trunk() {
+    let expect = [
+        ("camera-loss", "SensorLost", StateId::RowComplete),
+        ("goal-failure", "GoalFailed", StateId::RowComplete),
+        ("task-failure", "TaskFailed", StateId::RowComplete),
+        ("odometry-jump", "OdometryJump", StateId::RowComplete),
+        ("estop", "EStop", StateId::EStopped),
+    ];
+    for (name, reason, end) in expect {
+        let s = Scenario::load(name).unwrap();
+        let (report, trials) = run(&spec(&s, 1)).unwrap();
+        for (_, t) in &trials {
+            assert_eq!(t.final_state, end, "{name}: {:?}", t.reasons);
+            assert!(
+                t.stopped,
+                "{name}: the robot is still moving or working at the end"
+            );
+            assert!(
+                t.reasons.iter().any(|r| r.contains(reason)),
+                "{name}: {reason} not reported in {:?}",
+                t.reasons
+            );
+            assert!(!t.faults.is_empty(), "{name}: the fault never fired");
+            // No trunk silently lost: the last status accounts for every confirmed trunk.
+            let st = t.last_status.expect("a status was reported");
+            let confirmed = t.trunks.len() as u16;
+            assert_eq!(
+                st.visited + st.skipped + st.pending,
+                confirmed,
+                "{name}: {st:?}"
+            );
+            // Every target vine that was not visited either got a skip reason or is still pending
+            // in a stopped mission.
+            for v in &t.vines {
+                assert!(
+                    v.visited || v.skip.is_some() || end == StateId::EStopped,
+                    "{name}: vine {} neither visited nor skipped",
+                    v.vine
+                );
+            }
+        }
+        assert_eq!(report.faults.len(), trials.len() * s.faults.len(), "{name}");
+    }
+}
+
+#[test]
+fn the_report_is_byte_identical_on_one_and_two_threads() {
+    let s = Scenario::load("aliengo-lab").unwrap();
+    let (one, _) = run(&spec(&s, 1)).unwrap();
+    let (two, _) = run(&spec(&s, 2)).unwrap();
+    assert_eq!(one.to_json(), two.to_json());
+    assert!(one.trials > 1);
+}
+
+#[test]
+fn the_paper_targets_hold() {
+    let robust = |name: &str| {
+        let s = Scenario::load(name).unwrap();
+        run(&spec(&s, 2)).unwrap().0
+    };
+    for name in ["hyqreal-lab", "field-row"] {
+        let r = robust(name);
+        assert!(
+            r.waypoint_error_m.mean.unwrap() <= 0.03,
+            "{name}: {:?}",
+            r.waypoint_error_m
+        );
+    }
+    let fog = robust("fog");
+    assert!(
+        fog.vines_visited as f64 >= 0.95 * fog.vines_total as f64,
+        "fog: {} of {}",
+        fog.vines_visited,
+        fog.vines_total
+    );
+    assert_eq!(robust("false-positives").false_waypoints, 0);
+}
