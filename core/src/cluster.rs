@@ -490,7 +490,13 @@ impl<const N: usize> TrunkTable<N> {
                 .map(|(i, t)| (i, t.id));
             let Some((i, id)) = stalest else {
                 self.stats.rejected_full = self.stats.rejected_full.saturating_add(1);
-                warn!("trunk table full of confirmed trunks; observation dropped");
+                // Logged at the 1st, 2nd, 4th, 8th… drop: visible, never a flood.
+                if self.stats.rejected_full.is_power_of_two() {
+                    warn!(
+                        "trunk table full of confirmed trunks; {} observations dropped",
+                        self.stats.rejected_full
+                    );
+                }
                 return Err(ClusterError::TableFull);
             };
             if i < self.trunks.len() {

@@ -126,6 +126,11 @@ pub struct RowConfig {
     pub min_trunks: u32,
     /// Largest angle between the two sides of the row for them to count as parallel, radians.
     pub parallel_tol_rad: f32,
+    /// Robust only: the narrowest plausible aisle, metres. While a confirmed trunk nearer to the
+    /// robot than the chosen row stands at least this far off it (a nearer row whose trunks are
+    /// not confirmed yet), the initial row is not decided (`NoLine`, the search goes on). A
+    /// trunk closer to the row than this (a post, a stray vine) does not hold the decision.
+    pub min_row_spacing_m: f32,
     /// Robust only: re-estimation while walking fits only the inliers within this distance
     /// along the row from the robot, metres (so a bent row is followed); `f32::MAX` for all.
     pub local_window_m: f32,
@@ -279,6 +284,7 @@ impl Config {
                 inlier_m: 0.15,
                 min_trunks: 2,
                 parallel_tol_rad: 0.2,
+                min_row_spacing_m: 1.2,
                 local_window_m: f32::MAX,
             },
             waypoint: WaypointConfig {
@@ -318,6 +324,7 @@ impl Config {
                 inlier_m: 0.15,
                 min_trunks: 3,
                 parallel_tol_rad: 0.2,
+                min_row_spacing_m: 1.2,
                 local_window_m: 6.0,
             },
             waypoint: WaypointConfig {

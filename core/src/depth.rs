@@ -435,7 +435,7 @@ fn median_of(
         n = 0;
         img.visit_rect(rect, mask, &mut |z| {
             if range.accepts(z) {
-                if seen % stride == 0
+                if seen.is_multiple_of(stride)
                     && let Some(slot) = buf.get_mut(n)
                 {
                     *slot = z;

@@ -15,7 +15,9 @@
 //! `min_trunks` trunks within `inlier_m` compete. The best-supported one and the other rows
 //! parallel to it (lines sharing at most one trunk with it) are the candidates, and the one
 //! nearest the robot wins, so a lone post near the robot cannot anchor the row as it can `gp`
-//! in the paper (see `robust_line`). The winner seeds a total-least-squares fit over its inliers (principal
+//! in the paper (see `robust_line`). While a confirmed trunk nearer the robot stands an aisle
+//! (`min_row_spacing_m`) or more off the winner, a nearer row is still being confirmed and no
+//! row is returned yet. The winner seeds a total-least-squares fit over its inliers (principal
 //! axis of their 2×2 covariance, nalgebra `SymmetricEigen`), refitted once after recounting
 //! the inliers. While walking, [`refine`] refits the trunks near the robot (`local_window_m`
 //! along the row, in a gate that widens by `tan(parallel_tol_rad)` per metre ahead of the
@@ -338,6 +340,14 @@ fn robust_line<const N: usize>(
         }
     });
     let mut line = refit(best.2, pts, cfg)?;
+    // A nearer row not established yet: a confirmed trunk nearer to the robot than the chosen
+    // line's nearest inlier, standing an aisle or more off it. Wait for it.
+    let nearest_inlier = best.0;
+    if pts.iter().any(|(_, p)| {
+        p.distance_sq(robot) < nearest_inlier && line.offset(*p).abs() >= cfg.min_row_spacing_m
+    }) {
+        return None;
+    }
     let anchor = closest(
         pts.iter()
             .filter(|(_, p)| line.offset(*p).abs() <= cfg.inlier_m),

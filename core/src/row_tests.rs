@@ -259,3 +259,19 @@ fn robust_visits_the_nearer_side_even_when_the_far_side_shows_more_trunks() {
     assert_eq!(r.primary.inliers, 4);
     assert_eq!(r.opposite.map(|o| o.inliers), Some(8));
 }
+
+#[test]
+fn robust_waits_while_a_nearer_row_is_not_established() {
+    // The far side (y = -1.5) has 5 confirmed trunks, the near side (y = 1.0) only 2: the
+    // robust estimate waits; once the near side has 3, it is the row.
+    let mut pts: Pts = row_at(-1.5, 5).collect();
+    pts.extend(row_at(1.0, 2));
+    let robot = Pose2::new(-0.5, 0.3, 0.0);
+    assert_eq!(
+        estimate(&table(&pts, Method::Robust), robot, &cfg(Method::Robust)),
+        Err(RowError::NoLine)
+    );
+    pts.push((1.6, 1.0)).unwrap();
+    let r = estimate(&table(&pts, Method::Robust), robot, &cfg(Method::Robust)).unwrap();
+    assert!((r.primary.origin.y - 1.0).abs() < 1e-5, "{:?}", r.primary);
+}

@@ -4,7 +4,8 @@
 //! - `cargo xtask ci`: everything CI checks, in order: format, clippy `-D warnings` on all
 //!   targets, rustdoc `-D warnings` of the no_std crates, the workspace tests, the
 //!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
-//!   defmt build), and a run of `vinepilot demo`. Every step runs even if an earlier one failed;
+//!   defmt build), and runs of `vinepilot demo` and `vinepilot sim` (2 trials of the default
+//!   scenario, into `target/xtask-sim/`). Every step runs even if an earlier one failed;
 //!   the summary lists each with its time, and the exit code is 1 if any failed.
 //! - `cargo xtask bench`: the criterion benchmarks (numbers go to `docs/performance.md`).
 
@@ -103,6 +104,22 @@ fn ci_steps() -> Vec<Step> {
                 "vinepilot",
                 "--",
                 "demo",
+            ],
+        ),
+        step(
+            "sim",
+            &[
+                "run",
+                "--locked",
+                "--quiet",
+                "-p",
+                "vinepilot",
+                "--",
+                "sim",
+                "--trials",
+                "2",
+                "--out",
+                "target/xtask-sim",
             ],
         ),
     ]
@@ -264,7 +281,7 @@ fn usage() -> ExitCode {
     eprintln!(
         "usage: cargo xtask <command>\n\n\
          commands:\n  \
-         ci      format, clippy, rustdoc, tests, thumbv7em builds (with and without defmt), demo\n  \
+         ci      format, clippy, rustdoc, tests, thumbv7em builds (with and without defmt), demo, sim\n  \
          bench   criterion benchmarks of the core (extra arguments go to criterion)\n  \
          help    this text"
     );
