@@ -418,7 +418,28 @@ fn median_of(
     mask: Option<&Mask<'_>>,
     range: &DepthRange,
 ) -> Option<(f32, u32)> {
-    let mut buf = [0.0f32; MAX_MEDIAN_SAMPLES];
+    // A small region (a trunk's mask box in a small patch) needs only a small buffer: the same
+    // result, without clearing a full-size one for every trunk.
+    let area = (rect.x1 - rect.x0 + 1) as usize * (rect.y1 - rect.y0 + 1) as usize;
+    if area <= SMALL_REGION {
+        median_in::<SMALL_REGION>(img, rect, mask, range)
+    } else {
+        median_in::<MAX_MEDIAN_SAMPLES>(img, rect, mask, range)
+    }
+}
+
+/// Regions of at most this many pixels use a buffer of this size.
+const SMALL_REGION: usize = 64;
+
+/// [`median_of`] with a buffer of `N` samples (`N` ≤ [`MAX_MEDIAN_SAMPLES`]; a region with more
+/// valid pixels than `N` is sub-sampled to at most `N`).
+fn median_in<const N: usize>(
+    img: &DepthImage<'_>,
+    rect: PixelRect,
+    mask: Option<&Mask<'_>>,
+    range: &DepthRange,
+) -> Option<(f32, u32)> {
+    let mut buf = [0.0f32; N];
     let (mut n, mut count) = (0usize, 0u32);
     img.visit_rect(rect, mask, &mut |z| {
         if range.accepts(z) {
@@ -429,8 +450,8 @@ fn median_of(
             count = count.saturating_add(1);
         }
     });
-    if count as usize > MAX_MEDIAN_SAMPLES {
-        let stride = (count as usize).div_ceil(MAX_MEDIAN_SAMPLES);
+    if count as usize > N {
+        let stride = (count as usize).div_ceil(N);
         let mut seen = 0usize;
         n = 0;
         img.visit_rect(rect, mask, &mut |z| {

@@ -102,6 +102,36 @@ impl From<GeometryError> for ObserveError {
     }
 }
 
+/// The camera's pose in `odom` for one frame: `camera_optical → base_link → odom`, composed
+/// once and used for every trunk of the frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraPose {
+    chain: Transform,
+}
+
+impl CameraPose {
+    /// The camera pose of a camera mounted by `cam_to_base` (`CameraOptical → BaseLink`) on a
+    /// robot at `pose` (in `odom`).
+    pub fn new(cam_to_base: &Transform, pose: Pose2) -> Result<Self, GeometryError> {
+        if cam_to_base.from_frame() != Frame::CameraOptical
+            || cam_to_base.to_frame() != Frame::BaseLink
+        {
+            return Err(GeometryError::FrameMismatch);
+        }
+        Ok(Self {
+            chain: pose.base_to_odom()?.then_after(*cam_to_base)?,
+        })
+    }
+
+    /// Maps a point of the camera optical frame into `odom`.
+    pub fn to_odom(&self, p: Point3) -> Result<Point3, GeometryError> {
+        if !p.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        Ok(self.chain.apply(p))
+    }
+}
+
 /// Maps a point in the camera optical frame to `odom`, for a camera mounted by `cam_to_base`
 /// (`CameraOptical → BaseLink`) on a robot at `pose` (in `odom`).
 pub fn camera_to_odom(
@@ -109,15 +139,7 @@ pub fn camera_to_odom(
     cam_to_base: &Transform,
     pose: Pose2,
 ) -> Result<Point3, GeometryError> {
-    if cam_to_base.from_frame() != Frame::CameraOptical || cam_to_base.to_frame() != Frame::BaseLink
-    {
-        return Err(GeometryError::FrameMismatch);
-    }
-    if !p.is_finite() {
-        return Err(GeometryError::NonFinite);
-    }
-    let chain = pose.base_to_odom()?.then_after(*cam_to_base)?;
-    Ok(chain.apply(p))
+    CameraPose::new(cam_to_base, pose)?.to_odom(p)
 }
 
 /// Turns one trunk pixel of a frame taken at `time` into an [`Observation`] in `odom`.
@@ -130,13 +152,33 @@ pub fn observe(
     trunk: &TrunkPixel<'_>,
     cfg: &DepthConfig,
 ) -> Result<Observation, ObserveError> {
+    observe_at(
+        depth,
+        camera,
+        &CameraPose::new(cam_to_base, pose)?,
+        time,
+        trunk,
+        cfg,
+    )
+}
+
+/// [`observe`] with the frame's camera pose composed once ([`CameraPose::new`]): the call to
+/// use for the several trunks of one frame.
+pub fn observe_at(
+    depth: &DepthImage<'_>,
+    camera: &Intrinsics,
+    camera_pose: &CameraPose,
+    time: Instant,
+    trunk: &TrunkPixel<'_>,
+    cfg: &DepthConfig,
+) -> Result<Observation, ObserveError> {
     if depth.width() != camera.width() || depth.height() != camera.height() {
         return Err(ObserveError::SizeMismatch);
     }
     let instance = trunk.instance.as_ref().map(|(m, r)| (m, *r));
     let sample = reliable_depth(depth, trunk.u, trunk.v, instance, cfg)?;
     let p_cam = camera.deproject(trunk.u as f32, trunk.v as f32, sample.z_m)?;
-    let p_odom = camera_to_odom(p_cam, cam_to_base, pose)?;
+    let p_odom = camera_pose.to_odom(p_cam)?;
     let quality = if trunk.score.is_finite() {
         trunk.score.clamp(0.0, 1.0)
     } else {

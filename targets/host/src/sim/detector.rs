@@ -22,7 +22,7 @@ use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::config::DepthConfig;
 use vinepilot_core::depth::{DepthImage, Mask, PixelRect};
 use vinepilot_core::geometry::{Point3, Transform};
-use vinepilot_core::observation::{TrunkPixel, observe};
+use vinepilot_core::observation::{CameraPose, TrunkPixel, observe_at};
 use vinepilot_core::{Instant, Observation, Pose2};
 
 /// Side of the synthesised depth patch, pixels.
@@ -99,7 +99,7 @@ impl<'a> Oracle<'a> {
         z: f64,
         trunk_px: u32,
         score: f32,
-        odom: Pose2,
+        cam_pose: &CameraPose,
         rng: &mut Rng,
     ) -> Option<Observation> {
         let cam = &self.profile.camera;
@@ -154,7 +154,7 @@ impl<'a> Oracle<'a> {
             score,
             instance: Some((m, roi)),
         };
-        observe(&img, &intr, &self.mount, odom, t, &px, self.depth).ok()
+        observe_at(&img, &intr, cam_pose, t, &px, self.depth).ok()
     }
 }
 
@@ -174,6 +174,10 @@ impl Detector for Oracle<'_> {
         if self.blind {
             return f;
         }
+        // The camera's pose in `odom` (as the robot believes it), once for the whole frame.
+        let Ok(cam_pose) = CameraPose::new(&self.mount, odom) else {
+            return f;
+        };
         let c = self.camera;
         let cam = &self.profile.camera;
         let (x, y, yaw) = truth_pose;
@@ -207,7 +211,8 @@ impl Detector for Oracle<'_> {
                 continue;
             }
             let trunk_px = ((cam.fx() as f64 * TRUNK_D / z).round() as u32).clamp(2, PATCH - 2);
-            if let Some(o) = self.detect(t, u as f64, v as f64, z, trunk_px, score, odom, rng) {
+            if let Some(o) = self.detect(t, u as f64, v as f64, z, trunk_px, score, &cam_pose, rng)
+            {
                 f.observations.push(o);
                 f.seen.push(i);
             }
@@ -222,7 +227,7 @@ impl Detector for Oracle<'_> {
                 rng.unit() * cam.height() as f64,
             );
             let z = 1.0 + rng.unit() * (c.range_m - 1.0).max(0.1);
-            if let Some(o) = self.detect(t, u, v, z, 0, 0.3, odom, rng) {
+            if let Some(o) = self.detect(t, u, v, z, 0, 0.3, &cam_pose, rng) {
                 f.observations.push(o);
             }
             prod *= rng.unit();
