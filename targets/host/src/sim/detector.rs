@@ -8,7 +8,7 @@
 //! trunks with `post_detect_prob`, scored low; background clutter adds false detections.
 //!
 //! A detection is not handed over as a point: the detector synthesises the depth patch the
-//! camera would give around the trunk pixel (8 × 8 px: the trunk's columns at its depth with a
+//! camera would give around the trunk pixel (6 × 6 px: the trunk's columns at its depth with a
 //! per-detection bias and per-pixel noise growing with z², background 2 m behind, holes at
 //! `hole_fraction`) with the trunk's instance mask, and runs the core's own reliable depth,
 //! deprojection and transforms on it ([`vinepilot_core::observation::observe`]) with the robot's
@@ -26,7 +26,7 @@ use vinepilot_core::observation::{CameraPose, TrunkPixel, observe_at};
 use vinepilot_core::{Instant, Observation, Pose2};
 
 /// Side of the synthesised depth patch, pixels.
-const PATCH: u32 = 8;
+const PATCH: u32 = 6;
 /// Height of the trunk's reference point above the ground, metres.
 const BASE_Z: f64 = 0.2;
 /// Trunk diameter used for the mask width, metres.

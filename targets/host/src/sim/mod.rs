@@ -4,8 +4,8 @@
 //! One trial: build the world (`world`), put the robot (`robot`) at the start of the first
 //! aisle and press `Start`; then every 100 ms of simulated time: move the robot toward its goal
 //! (walking model with arrival error; odometry with drift, `Locomotion`), feed the pose, feed a
-//! camera frame when one is due (`detector`), report goal and task progress, fire the faults
-//! that are due, and `Tick`. The commands the navigator returns drive the walking model and the
+//! camera frame when one is due (`detector`), report goal and task progress, and fire the faults
+//! that are due (the pose event drives the navigator's timeouts, as a `Tick` would). The commands the navigator returns drive the walking model and the
 //! tool. When a row is complete and aisles remain, the operator walks the robot round the
 //! headland into the next aisle and presses `Start` again. The trial ends in `RowComplete` after
 //! the last aisle, in `EStopped`, or at `max_time_s`. Everything random comes from the trial's
@@ -485,7 +485,8 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
             Ok(TaskStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::TaskFailed)),
             _ => {}
         }
-        cmds.extend_from_slice(nav.step(t, &Event::Tick));
+        // Every control step already fed a pose, which runs the failsafe arbiter as a tick does;
+        // a separate Tick would add nothing.
         if k % (500 / STEP_MS) == 0 {
             out.path_true.push((walker.truth.0, walker.truth.1));
             out.path_odom.push((walker.odom.0, walker.odom.1));
