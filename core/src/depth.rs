@@ -82,12 +82,14 @@ pub struct DepthImage<'a> {
     height: u32,
 }
 
-/// A borrowed, row-major instance mask of the depth image's size; non-zero = trunk.
+/// A borrowed, row-major instance mask of the depth image's size: non-zero = trunk, or, from
+/// [`Mask::labelled`], only the pixels carrying one instance label.
 #[derive(Clone, Copy, Debug)]
 pub struct Mask<'a> {
     data: &'a [u8],
     width: u32,
     height: u32,
+    label: Option<u8>,
 }
 
 /// An inclusive pixel rectangle: columns `x0..=x1`, rows `y0..=y1`.
@@ -217,7 +219,7 @@ impl<'a> DepthImage<'a> {
             }
             (Samples::Metres(d), Some(m)) => {
                 for (&z, &k) in d.get(start..end).unwrap_or(&[]).iter().zip(m) {
-                    if k != 0 {
+                    if mask.is_some_and(|m| m.inside(k)) {
                         f(z)
                     }
                 }
@@ -241,7 +243,7 @@ impl<'a> DepthImage<'a> {
                 Some(m),
             ) => {
                 for (&r, &k) in data.get(start..end).unwrap_or(&[]).iter().zip(m) {
-                    if k != 0 {
+                    if mask.is_some_and(|m| m.inside(k)) {
                         f(r as f32 * metres_per_unit)
                     }
                 }
@@ -298,7 +300,32 @@ impl<'a> Mask<'a> {
             data,
             width,
             height,
+            label: None,
         })
+    }
+
+    /// The pixels of a label image (see [`crate::instance::extract`]) that carry `label`.
+    pub fn labelled(
+        data: &'a [u8],
+        width: u32,
+        height: u32,
+        label: u8,
+    ) -> Result<Self, DepthError> {
+        check_len(data.len(), width, height)?;
+        Ok(Self {
+            data,
+            width,
+            height,
+            label: Some(label),
+        })
+    }
+
+    /// True if a mask value `v` is inside this mask.
+    fn inside(&self, v: u8) -> bool {
+        match self.label {
+            None => v != 0,
+            Some(l) => v == l,
+        }
     }
 }
 

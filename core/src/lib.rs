@@ -22,6 +22,7 @@
 //!
 //! 1. [`camera`] and [`depth`]: a trunk pixel and a depth image give a point in the camera
 //!    optical frame (paper, Algorithm 2, or the robust mask median).
+//!    [`instance`] splits a segmentation mask into trunk instances with reference pixels.
 //! 2. [`geometry`] and [`observation`]: camera → `base_link` → `odom`; one observation is a
 //!    trunk position in the odometry frame with a time and a quality.
 //! 3. [`cluster`]: observations are clustered into a bounded trunk table (Algorithm 1,
@@ -52,6 +53,7 @@ pub mod cluster;
 pub mod config;
 pub mod depth;
 pub mod geometry;
+pub mod instance;
 pub mod mission;
 pub mod observation;
 pub mod row;

@@ -189,3 +189,29 @@ fn methods_are_selectable_per_stage() {
     assert_eq!(c.validate(), Ok(()));
     assert_eq!(c.depth.method, Method::Robust);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn instance_extraction_never_panics_and_labels_stay_in_range(
+        w in 1u32..40, h in 1u32..40,
+        mask in prop::collection::vec(prop_oneof![Just(0u8), Just(255u8), any::<u8>()], 1600),
+        threshold in any::<u8>(), min_area in 0u32..20,
+    ) {
+        let n = (w * h) as usize;
+        let (mut s, mut l) = (vec![0u16; n], vec![0u8; n]);
+        match vinepilot_core::instance::extract(&mask[..n], w, h, threshold, min_area, &mut s, &mut l) {
+            Ok(inst) => {
+                let k = inst.items.len() as u8;
+                prop_assert!(l.iter().all(|&v| v <= k));
+                for i in &inst.items {
+                    let (u, v) = i.reference;
+                    prop_assert!(u >= i.bbox.x0 && u <= i.bbox.x1 && v >= i.bbox.y0 && v <= i.bbox.y1);
+                    prop_assert_eq!(l.iter().filter(|&&v| v == i.label).count() as u32, i.area_px);
+                }
+            }
+            Err(e) => prop_assert_eq!(e, vinepilot_core::instance::InstanceError::TooFragmented),
+        }
+    }
+}

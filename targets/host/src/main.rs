@@ -54,6 +54,9 @@ enum Command {
     /// DIR/report.json and DIR/map.svg. With no flags: a 20-vine field row with a HyQReal-like
     /// robot.
     Sim(SimArgs),
+    /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
+    /// camera optical frame, quality) and DIR/overlay.png.
+    Detect(DetectArgs),
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
     Scenarios {
@@ -140,6 +143,97 @@ struct SimArgs {
     no_timing: bool,
 }
 
+/// The flags of `vinepilot detect`.
+#[derive(clap::Args, Debug)]
+struct DetectArgs {
+    /// The RGB image (PNG or JPEG).
+    #[arg(long)]
+    rgb: PathBuf,
+    /// The depth image aligned to it (16-bit PNG).
+    #[arg(long)]
+    depth: PathBuf,
+    /// The camera: a CameraInfo-style YAML/JSON file with K, width and height, or `d435` / `zed`.
+    #[arg(long)]
+    camera: String,
+    /// Metres per depth unit (0.001 for millimetres, REP 118; 0.0002 for TUM RGB-D).
+    #[arg(long, default_value_t = 0.001)]
+    depth_scale: f32,
+    /// Use the colour segmenter (the lab's red balls). The trained trunk model comes later.
+    #[arg(long)]
+    colour: bool,
+    /// Output directory.
+    #[arg(long, default_value = "vinepilot-out")]
+    out: PathBuf,
+}
+
+fn detect_command(a: &DetectArgs) -> ExitCode {
+    use vinepilot::perception::{self, Rgb, colour::ColourSegmenter, io};
+    let fail = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    if !a.colour {
+        return fail(
+            "choose a detector: --colour (the trained trunk model is not shipped yet)".into(),
+        );
+    }
+    let rgb = match io::read_rgb(&a.rgb) {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    let depth = match io::read_depth(&a.depth) {
+        Ok(d) => d,
+        Err(e) => return fail(e),
+    };
+    let camera = match io::read_camera(&a.camera) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
+    let dimg = match vinepilot_core::depth::DepthImage::raw(
+        &depth.data,
+        depth.width,
+        depth.height,
+        a.depth_scale,
+    ) {
+        Ok(d) => d,
+        Err(e) => return fail(format!("{}: {e}", a.depth.display())),
+    };
+    let mut det = ColourSegmenter::default();
+    let frame = Rgb {
+        width: rgb.width,
+        height: rgb.height,
+        data: &rgb.data,
+    };
+    let cfg = Config::robust().depth;
+    let (trunks, scores) = match perception::find_trunks(&mut det, &frame, &dimg, &camera, &cfg) {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    if let Err(e) = std::fs::create_dir_all(&a.out) {
+        return fail(format!("cannot create {}: {e}", a.out.display()));
+    }
+    let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
+    if let Err(e) = io::write_trunks(&tj, "colour", rgb.width, rgb.height, &trunks)
+        .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))
+    {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    for t in &trunks {
+        println!(
+            "trunk at pixel ({}, {}): depth {:.3} m, point [{:.3}, {:.3}, {:.3}] m, quality {:.2}",
+            t.u, t.v, t.depth_m, t.xyz_m[0], t.xyz_m[1], t.xyz_m[2], t.quality
+        );
+    }
+    println!(
+        "{} trunks; wrote {} and {}",
+        trunks.len(),
+        tj.display(),
+        ov.display()
+    );
+    ExitCode::SUCCESS
+}
+
 /// `vinepilot scenarios ...`
 #[derive(Subcommand, Debug)]
 enum ScenariosAction {
@@ -222,6 +316,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(args) => sim_command(&args),
+        Command::Detect(args) => detect_command(&args),
         Command::Scenarios { action: None } => {
             for (name, text) in scenario::BUILT_IN {
                 let d = scenario::Scenario::parse(text, name)

@@ -1,0 +1,139 @@
+//! Perception: trunks in real RGB-D frames (DESIGN.md, "Data flow for one camera frame",
+//! steps 1–3).
+//!
+//! A [`TrunkDetector`] turns an RGB image into a per-pixel trunk score (0–255). The core then
+//! splits the mask into instances with reference pixels ([`vinepilot_core::instance`]), takes
+//! the robust depth of each instance inside its own mask ([`vinepilot_core::depth`]), and
+//! deprojects the reference pixel with the camera's `K` ([`vinepilot_core::camera`]): a batch
+//! of trunk points in the camera optical frame, each with a quality figure.
+//!
+//! Detectors: [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds). The trained
+//! segmentation network (tract-onnx) and the YOLOv8-seg loader are still to come (issue 5).
+
+pub mod colour;
+pub mod io;
+
+use serde::Serialize;
+use vinepilot_core::camera::Intrinsics;
+use vinepilot_core::config::DepthConfig;
+use vinepilot_core::depth::{DepthImage, Mask, reliable_depth};
+use vinepilot_core::instance::{self, Instance};
+
+/// An RGB image, 8 bits a channel, row-major.
+pub struct Rgb<'a> {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// `width·height·3` bytes, R G B.
+    pub data: &'a [u8],
+}
+
+/// Something that finds trunk pixels in an RGB image.
+pub trait TrunkDetector {
+    /// A short name for reports.
+    fn name(&self) -> &'static str;
+    /// Writes each pixel's trunk score (0 = background … 255 = trunk) into `out`
+    /// (`width·height` long).
+    fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String>;
+}
+
+/// One trunk found in a frame.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrunkPoint {
+    /// Reference pixel, column.
+    pub u: u32,
+    /// Reference pixel, row.
+    pub v: u32,
+    /// Depth at the trunk, metres.
+    pub depth_m: f32,
+    /// The point in the camera optical frame (x right, y down, z forward), metres.
+    pub xyz_m: [f32; 3],
+    /// Quality 0–1: the mean trunk score inside the instance.
+    pub quality: f32,
+    /// Valid depth pixels the depth rests on.
+    pub depth_support_px: u32,
+    /// The instance's pixels and bounding box `[x0, y0, x1, y1]`.
+    pub area_px: u32,
+    /// Bounding box `[x0, y0, x1, y1]`, pixels.
+    pub bbox: [u32; 4],
+}
+
+/// Instances smaller than this are speckle, pixels.
+pub const MIN_INSTANCE_PX: u32 = 20;
+
+/// Finds the trunks of one frame: `detector` on `rgb`, instances, robust depth, deprojection.
+/// Returns the trunks and the score map (for overlays). Instances without valid depth are left
+/// out.
+pub fn find_trunks(
+    detector: &mut dyn TrunkDetector,
+    rgb: &Rgb<'_>,
+    depth: &DepthImage<'_>,
+    camera: &Intrinsics,
+    cfg: &DepthConfig,
+) -> Result<(Vec<TrunkPoint>, Vec<u8>), String> {
+    let (w, h) = (rgb.width, rgb.height);
+    if depth.width() != w || depth.height() != h || camera.width() != w || camera.height() != h {
+        return Err(format!(
+            "sizes differ: RGB is {w}x{h}, depth is {}x{}, camera is {}x{}; expected all the same",
+            depth.width(),
+            depth.height(),
+            camera.width(),
+            camera.height()
+        ));
+    }
+    let n = (w * h) as usize;
+    let mut scores = vec![0u8; n];
+    detector.segment(rgb, &mut scores)?;
+    let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
+    let inst = instance::extract(
+        &scores,
+        w,
+        h,
+        128,
+        MIN_INSTANCE_PX,
+        &mut scratch,
+        &mut labels,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for i in &inst.items {
+        if let Some(t) = trunk_point(i, &scores, &labels, depth, camera, cfg, w, h) {
+            out.push(t);
+        }
+    }
+    Ok((out, scores))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trunk_point(
+    i: &Instance,
+    scores: &[u8],
+    labels: &[u8],
+    depth: &DepthImage<'_>,
+    camera: &Intrinsics,
+    cfg: &DepthConfig,
+    w: u32,
+    h: u32,
+) -> Option<TrunkPoint> {
+    let mask = Mask::labelled(labels, w, h, i.label).ok()?;
+    let (u, v) = i.reference;
+    let s = reliable_depth(depth, u, v, Some((&mask, i.bbox)), cfg).ok()?;
+    let p = camera.deproject(u as f32, v as f32, s.z_m).ok()?;
+    let score_sum: u64 = labels
+        .iter()
+        .zip(scores)
+        .filter(|(l, _)| **l == i.label)
+        .map(|(_, s)| u64::from(*s))
+        .sum();
+    Some(TrunkPoint {
+        u,
+        v,
+        depth_m: s.z_m,
+        xyz_m: [p.x, p.y, p.z],
+        quality: (score_sum as f64 / (u64::from(i.area_px.max(1)) * 255) as f64) as f32,
+        depth_support_px: s.support_px,
+        area_px: i.area_px,
+        bbox: [i.bbox.x0, i.bbox.y0, i.bbox.x1, i.bbox.y1],
+    })
+}
