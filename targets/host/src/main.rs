@@ -57,6 +57,18 @@ enum Command {
     /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
     /// camera optical frame, quality) and DIR/overlay.png.
     Detect(DetectArgs),
+    /// Segment images with the trunk model: DIR/<stem>_mask.png (0 / 255) at each image's size.
+    Segment(SegmentArgs),
+    /// Evaluate the trunk model on a folder of *.jpg + *_mask.png pairs: pixel IoU, precision,
+    /// recall, and instance recall.
+    SegEval {
+        /// The folder.
+        #[arg(long)]
+        dataset: PathBuf,
+        /// A trunk segmentation model (ONNX) instead of the shipped one.
+        #[arg(long)]
+        model: Option<PathBuf>,
+    },
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
     Scenarios {
@@ -158,9 +170,12 @@ struct DetectArgs {
     /// Metres per depth unit (0.001 for millimetres, REP 118; 0.0002 for TUM RGB-D).
     #[arg(long, default_value_t = 0.001)]
     depth_scale: f32,
-    /// Use the colour segmenter (the lab's red balls). The trained trunk model comes later.
-    #[arg(long)]
+    /// Use the colour segmenter (the lab's red balls) instead of the trunk model.
+    #[arg(long, conflicts_with = "model")]
     colour: bool,
+    /// A trunk segmentation model (ONNX) instead of the shipped one.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Output directory.
     #[arg(long, default_value = "vinepilot-out")]
     out: PathBuf,
@@ -172,11 +187,6 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
-    if !a.colour {
-        return fail(
-            "choose a detector: --colour (the trained trunk model is not shipped yet)".into(),
-        );
-    }
     let rgb = match io::read_rgb(&a.rgb) {
         Ok(r) => r,
         Err(e) => return fail(e),
@@ -198,14 +208,22 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         Ok(d) => d,
         Err(e) => return fail(format!("{}: {e}", a.depth.display())),
     };
-    let mut det = ColourSegmenter::default();
+    let mut det: Box<dyn perception::TrunkDetector> = if a.colour {
+        Box::new(ColourSegmenter::default())
+    } else {
+        match load_model(a.model.as_deref()) {
+            Ok(m) => Box::new(m),
+            Err(e) => return fail(e),
+        }
+    };
     let frame = Rgb {
         width: rgb.width,
         height: rgb.height,
         data: &rgb.data,
     };
     let cfg = Config::robust().depth;
-    let (trunks, scores) = match perception::find_trunks(&mut det, &frame, &dimg, &camera, &cfg) {
+    let (trunks, scores) = match perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg)
+    {
         Ok(r) => r,
         Err(e) => return fail(e),
     };
@@ -213,7 +231,7 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         return fail(format!("cannot create {}: {e}", a.out.display()));
     }
     let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
-    if let Err(e) = io::write_trunks(&tj, "colour", rgb.width, rgb.height, &trunks)
+    if let Err(e) = io::write_trunks(&tj, det.name(), rgb.width, rgb.height, &trunks)
         .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))
     {
         eprintln!("error: {e}");
@@ -231,6 +249,80 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         tj.display(),
         ov.display()
     );
+    ExitCode::SUCCESS
+}
+
+/// The shipped trunk model, or the one at `path`.
+fn load_model(
+    path: Option<&std::path::Path>,
+) -> Result<vinepilot::perception::onnx::OnnxSegmenter, String> {
+    use vinepilot::perception::onnx::OnnxSegmenter;
+    match path {
+        Some(p) => OnnxSegmenter::from_path(p),
+        None => OnnxSegmenter::shipped(),
+    }
+}
+
+/// The flags of `vinepilot segment`.
+#[derive(clap::Args, Debug)]
+struct SegmentArgs {
+    /// Images to segment (JPEG or PNG, any size).
+    #[arg(required = true)]
+    images: Vec<PathBuf>,
+    /// A trunk segmentation model (ONNX) instead of the shipped one.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Output directory: DIR/<stem>_mask.png (0 / 255) for each image.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn segment_command(a: &SegmentArgs) -> ExitCode {
+    use vinepilot::perception::{Rgb, TrunkDetector, io};
+    let mut m = match load_model(a.model.as_deref()) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&a.out) {
+        eprintln!("error: cannot create {}: {e}", a.out.display());
+        return ExitCode::from(2);
+    }
+    for p in &a.images {
+        let rgb = match io::read_rgb(p) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        let mut scores = vec![0u8; (rgb.width * rgb.height) as usize];
+        if let Err(e) = m.segment(
+            &Rgb {
+                width: rgb.width,
+                height: rgb.height,
+                data: &rgb.data,
+            },
+            &mut scores,
+        ) {
+            eprintln!("error: {}: {e}", p.display());
+            return ExitCode::FAILURE;
+        }
+        let bin: Vec<u8> = scores
+            .iter()
+            .map(|&s| if s >= 128 { 255 } else { 0 })
+            .collect();
+        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+        let out = a.out.join(format!("{stem}_mask.png"));
+        let img = image::GrayImage::from_raw(rgb.width, rgb.height, bin).expect("size matches");
+        if let Err(e) = img.save(&out) {
+            eprintln!("error: cannot write {}: {e}", out.display());
+            return ExitCode::FAILURE;
+        }
+        println!("{}", out.display());
+    }
     ExitCode::SUCCESS
 }
 
@@ -317,6 +409,33 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Sim(args) => sim_command(&args),
         Command::Detect(args) => detect_command(&args),
+        Command::Segment(args) => segment_command(&args),
+        Command::SegEval { dataset, model } => {
+            let mut m = match load_model(model.as_deref()) {
+                Ok(m) => m,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            match vinepilot::perception::eval::evaluate(&mut m, &dataset) {
+                Ok(s) => {
+                    println!("images           {}", s.images);
+                    println!("IoU              {:.3}", s.iou);
+                    println!("precision        {:.3}", s.precision);
+                    println!("recall           {:.3}", s.recall);
+                    println!(
+                        "instance recall  {:.3} ({} trunks)",
+                        s.instance_recall, s.instances
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Scenarios { action: None } => {
             for (name, text) in scenario::BUILT_IN {
                 let d = scenario::Scenario::parse(text, name)

@@ -181,10 +181,6 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
             "cannot read the camera file",
         ),
         (
-            vec!["--rgb", &r, "--depth", &dp, "--camera", &c],
-            "choose a detector",
-        ),
-        (
             vec!["--rgb", &r, "--depth", &dp, "--camera", "d435", "--colour"],
             "camera is 640x480",
         ),

@@ -7,11 +7,14 @@
 //! deprojects the reference pixel with the camera's `K` ([`vinepilot_core::camera`]): a batch
 //! of trunk points in the camera optical frame, each with a quality figure.
 //!
-//! Detectors: [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds). The trained
-//! segmentation network (tract-onnx) and the YOLOv8-seg loader are still to come (issue 5).
+//! Detectors: [`onnx::OnnxSegmenter`] (the trained trunk segmenter, tract-onnx) and
+//! [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds). The YOLOv8-seg loader is
+//! still to come.
 
 pub mod colour;
+pub mod eval;
 pub mod io;
+pub mod onnx;
 
 use serde::Serialize;
 use vinepilot_core::camera::Intrinsics;

@@ -1,0 +1,52 @@
+//! One 640x480 RGB + depth frame to trunk points on one thread: the shipped trunk model (tract,
+//! working resolution 256x192), instances, per-instance robust depth, deprojection. Recorded in
+//! `docs/performance.md`.
+#![allow(missing_docs)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use vinepilot::perception::{Rgb, find_trunks, onnx::OnnxSegmenter};
+use vinepilot_core::Config;
+use vinepilot_core::camera::Intrinsics;
+use vinepilot_core::depth::DepthImage;
+
+fn frame(c: &mut Criterion) {
+    let (w, h) = (640u32, 480u32);
+    // A brown-grey field with four dark vertical "trunks" and depth 2-4 m.
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    let mut depth = vec![4000u16; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let trunk = [100u32, 250, 400, 550].iter().any(|c| x.abs_diff(*c) < 12) && y > 150;
+            let px = if trunk {
+                [70u8, 50, 35]
+            } else {
+                [150, 160, 120]
+            };
+            rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
+            if trunk {
+                depth[i] = 2000 + (x as u16);
+            }
+        }
+    }
+    let cam = Intrinsics::realsense_d435_640x480();
+    let d = DepthImage::raw(&depth, w, h, 0.001).unwrap();
+    let mut m = OnnxSegmenter::shipped().unwrap();
+    let cfg = Config::robust().depth;
+    let img = Rgb {
+        width: w,
+        height: h,
+        data: &rgb,
+    };
+    c.bench_function("frame_640x480_to_trunk_points", |b| {
+        b.iter(|| black_box(find_trunks(&mut m, &img, &d, &cam, &cfg).unwrap().0.len()))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = frame
+}
+criterion_main!(benches);

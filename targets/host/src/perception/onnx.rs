@@ -1,0 +1,215 @@
+//! The trained trunk segmenter, run with tract-onnx.
+//!
+//! The network (`tools/train/train.py`, model card `targets/host/models/README.md`) takes
+//! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 4) and gives `trunk`
+//! [1, 1, H/s, W/s], the trunk probability, s = 2 or 4 (read from the model at load). [`OnnxSegmenter`] keeps one optimised plan per input
+//! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
+//! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
+//! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
+//! The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
+
+use super::{Rgb, TrunkDetector};
+use tract_onnx::prelude::*;
+
+/// The shipped model (ONNX, opset 17), embedded.
+pub const SHIPPED_MODEL: &[u8] = include_bytes!("../../models/trunk-seg.onnx");
+
+type Plan = std::sync::Arc<TypedRunnableModel>;
+
+/// A trunk segmentation network.
+pub struct OnnxSegmenter {
+    model: InferenceModel,
+    plans: Vec<((u32, u32), Plan)>,
+    /// Largest side of the working resolution, pixels (frames are scaled down to it).
+    pub max_side: u32,
+    /// The output's resolution divisor (2 or 4), read from the model.
+    stride: u32,
+}
+
+fn err(what: &str, e: impl std::fmt::Display) -> String {
+    format!("{what}: {e}")
+}
+
+impl OnnxSegmenter {
+    /// The shipped model.
+    pub fn shipped() -> Result<Self, String> {
+        Self::from_bytes(SHIPPED_MODEL, "the shipped model")
+    }
+
+    /// A model from an ONNX file.
+    pub fn from_path(path: &std::path::Path) -> Result<Self, String> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| format!("{}: cannot read the model ({e})", path.display()))?;
+        Self::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    /// A model from ONNX bytes; `name` is used in errors. Checks the model has one input and one
+    /// output and works on a 1×3×32×32 image.
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Self, String> {
+        let model = tract_onnx::onnx()
+            .model_for_read(&mut &bytes[..])
+            .map_err(|e| err(&format!("{name}: not a loadable ONNX model"), e))?;
+        let (ni, no) = (model.inputs.len(), model.outputs.len());
+        if ni != 1 || no != 1 {
+            return Err(format!(
+                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 1, H/4, W/4]; it has {ni} inputs and {no} outputs"
+            ));
+        }
+        let mut s = Self {
+            model,
+            plans: Vec::new(),
+            max_side: 256,
+            stride: 1,
+        };
+        let probe = s
+            .infer(&vec![0.0; 3 * 32 * 32], 32, 32)
+            .map_err(|e| format!("{name}: {e}"))?;
+        s.stride = match (probe.1, probe.2) {
+            (16, 16) => 2,
+            (8, 8) => 4,
+            (h, w) => {
+                return Err(format!(
+                    "{name}: for a 32x32 image the output is {w}x{h}, expected 16x16 or 8x8 (1/2 or 1/4 resolution)"
+                ));
+            }
+        };
+        Ok(s)
+    }
+
+    /// The output's resolution divisor (2 or 4).
+    pub fn stride(&self) -> u32 {
+        self.stride
+    }
+
+    fn plan(&mut self, w: u32, h: u32) -> Result<&Plan, String> {
+        if let Some(i) = self.plans.iter().position(|(k, _)| *k == (w, h)) {
+            return Ok(&self.plans[i].1);
+        }
+        let shape = [1usize, 3, h as usize, w as usize];
+        let plan = self
+            .model
+            .clone()
+            .with_input_fact(0, f32::fact(shape).into())
+            .and_then(|m| m.into_optimized())
+            .and_then(|m| m.into_runnable())
+            .map_err(|e| {
+                err(
+                    &format!("the model does not take a [1, 3, {h}, {w}] float image"),
+                    e,
+                )
+            })?;
+        self.plans.push(((w, h), plan));
+        Ok(&self.plans.last().expect("just pushed").1)
+    }
+
+    /// Runs the network on a CHW float image `w`×`h`; returns (probabilities, out_h, out_w).
+    pub fn infer(
+        &mut self,
+        chw: &[f32],
+        w: u32,
+        h: u32,
+    ) -> Result<(Vec<f32>, usize, usize), String> {
+        if chw.len() != 3 * (w * h) as usize {
+            return Err(format!(
+                "input has {} floats, expected 3*{w}*{h}",
+                chw.len()
+            ));
+        }
+        let input: Tensor =
+            tract_ndarray::Array4::from_shape_vec((1, 3, h as usize, w as usize), chw.to_vec())
+                .map_err(|e| err("input shape", e))?
+                .into();
+        let plan = self.plan(w, h)?;
+        let out = plan
+            .run(tvec!(input.into()))
+            .map_err(|e| err("inference failed", e))?;
+        let t = out.first().ok_or("the model gave no output")?;
+        let view = t
+            .to_plain_array_view::<f32>()
+            .map_err(|e| err("the output is not float32", e))?;
+        let shape = view.shape().to_vec();
+        if shape.len() != 4 || shape[0] != 1 || shape[1] != 1 {
+            return Err(format!("output shape {shape:?}, expected [1, 1, H/s, W/s]"));
+        }
+        Ok((view.iter().copied().collect(), shape[2], shape[3]))
+    }
+}
+
+/// Bilinear sample of a `w`×`h` single-channel float image at (x, y) (pixel centres at
+/// integer + 0.5).
+fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
+    let (fx, fy) = (
+        (x - 0.5).clamp(0.0, (w - 1) as f32),
+        (y - 0.5).clamp(0.0, (h - 1) as f32),
+    );
+    let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (ax, ay) = (fx - x0 as f32, fy - y0 as f32);
+    let p = |x: usize, y: usize| img[y * w + x];
+    (p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax) * (1.0 - ay)
+        + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay
+}
+
+/// `rgb` resized to `w`×`h` as CHW floats in 0..1.
+pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
+    let (sw, sh) = (rgb.width as usize, rgb.height as usize);
+    let mut out = vec![0.0f32; 3 * (w * h) as usize];
+    let plane = (w * h) as usize;
+    let chan: Vec<Vec<f32>> = (0..3)
+        .map(|c| {
+            rgb.data
+                .iter()
+                .skip(c)
+                .step_by(3)
+                .map(|&v| v as f32 / 255.0)
+                .collect()
+        })
+        .collect();
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let (sx, sy) = (
+                (x as f32 + 0.5) * sw as f32 / w as f32,
+                (y as f32 + 0.5) * sh as f32 / h as f32,
+            );
+            for (c, ch) in chan.iter().enumerate() {
+                out[c * plane + y * w as usize + x] = if (w as usize, h as usize) == (sw, sh) {
+                    ch[y * sw + x]
+                } else {
+                    bilinear(ch, sw, sh, sx, sy)
+                };
+            }
+        }
+    }
+    out
+}
+
+impl TrunkDetector for OnnxSegmenter {
+    fn name(&self) -> &'static str {
+        "onnx"
+    }
+    fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String> {
+        let (w, h) = (rgb.width, rgb.height);
+        if rgb.data.len() != 3 * (w * h) as usize || out.len() != (w * h) as usize {
+            return Err("RGB or output buffer size does not match the image".into());
+        }
+        // Working resolution: at most max_side, multiples of 4, aspect kept.
+        let s = (self.max_side as f32 / w.max(h) as f32).min(1.0);
+        let (ww, wh) = (
+            (((w as f32 * s) as u32) / 4 * 4).max(4),
+            (((h as f32 * s) as u32) / 4 * 4).max(4),
+        );
+        let chw = to_chw(rgb, ww, wh);
+        let (prob, oh, ow) = self.infer(&chw, ww, wh)?;
+        for y in 0..h as usize {
+            for x in 0..w as usize {
+                let (px, py) = (
+                    (x as f32 + 0.5) * ow as f32 / w as f32,
+                    (y as f32 + 0.5) * oh as f32 / h as f32,
+                );
+                out[y * w as usize + x] =
+                    (bilinear(&prob, ow, oh, px, py).clamp(0.0, 1.0) * 255.0).round() as u8;
+            }
+        }
+        Ok(())
+    }
+}
