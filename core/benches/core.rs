@@ -118,9 +118,11 @@ fn rows(c: &mut Criterion) {
 /// retarget check and the failsafe arbiter.
 fn mission(c: &mut Criterion) {
     let mut nav = Navigator::new(Config::robust()).unwrap();
-    let t = Instant::from_secs(1);
-    nav.step(t, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
-    nav.step(t, &Event::Start);
+    let start = Instant::from_secs(1);
+    nav.step(start, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(start, &Event::Start);
+    // The search looks for `search_dwell` before it decides; the deciding frame comes after.
+    let t = start + Config::robust().mission.search_dwell;
     let row: Vec<Observation> = (0..3)
         .flat_map(|_| {
             (0..32).map(|i| Observation::new(0.8 * i as f32, 1.0, Instant::from_secs(1), 0.9))
