@@ -7,8 +7,11 @@ One command, reproducible (fixed seeds, deterministic CPU kernels):
     python3 tools/train/train.py --data ../shared/datasets/vine-trunk-thumbnails \
         --out targets/host/models
 
-Trains on the `train` split, picks the epoch with the best IoU on `valid`, and reports the
-figures on `test` (never used for training or selection). Writes:
+Trains on the real `train` split plus synthetic vineyard scenes rendered by vinepilot's own
+renderer (`vinepilot render-scenes`: posts, wires, drip pipe, canopy, cast shadows, fog, motion
+blur, exposure changes; made on first use with `cargo run`, seed 11, into `--synthetic`), picks
+the epoch with the best IoU on the real `valid` split, and reports the figures on `test` (never
+used for training or selection). Writes:
 
 - `trunk-seg.onnx`: input `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 4),
   output `trunk` [1, 1, H/s, W/s] with s = `--out-stride` (2 or 4): trunk probability;
@@ -16,7 +19,7 @@ figures on `test` (never used for training or selection). Writes:
   (little-endian: u32 H, u32 W, then H*W*3 input floats, then (H/s)*(W/s) output floats);
 - `trunk-seg.metrics.json`: the figures for the model card.
 """
-import argparse, glob, json, os, random, struct, time
+import argparse, glob, json, os, random, struct, subprocess, time
 
 import numpy as np
 import torch
@@ -46,6 +49,40 @@ def load_split(root, split):
     return torch.tensor(np.stack(xs)), torch.tensor(np.stack(ys))
 
 
+def render_scenes(folder, count, seed):
+    """Renders the synthetic scenes with vinepilot (cargo) unless they are there already."""
+    if len(glob.glob(os.path.join(folder, "scene-*_mask.png"))) >= count:
+        return
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    cmd = ["cargo", "run", "--quiet", "-p", "vinepilot", "--", "render-scenes", "--out", folder,
+           "--count", str(count), "--seed", str(seed)]
+    print("rendering synthetic scenes:", " ".join(cmd))
+    subprocess.run(cmd, cwd=root, check=True)
+
+
+def load_synthetic(folder, count, rng):
+    """128x128 crops of the rendered scenes: one centred on a trunk (if any), one at random."""
+    xs, ys = [], []
+    for i in range(count):
+        stem = os.path.join(folder, f"scene-{i:05d}")
+        x = np.asarray(Image.open(stem + ".jpg").convert("RGB"), dtype=np.float32) / 255.0
+        y = (np.asarray(Image.open(stem + "_mask.png").convert("L")) > 0).astype(np.float32)
+        h, w = y.shape
+        cols = np.nonzero(y.any(axis=0))[0]
+        starts = [int(rng.integers(0, w - 127))]
+        if len(cols):
+            c = int(cols[rng.integers(0, len(cols))])
+            starts.append(int(np.clip(c - 64, 0, w - 128)))
+        for x0 in starts:
+            y0 = int(rng.integers(0, h - 127)) if h > 128 else 0
+            cx, cy = x[y0:y0 + 128, x0:x0 + 128], y[y0:y0 + 128, x0:x0 + 128]
+            if cx.shape[:2] != (128, 128):
+                continue
+            xs.append(cx.transpose(2, 0, 1))
+            ys.append(cy[None])
+    return torch.tensor(np.stack(xs)), torch.tensor(np.stack(ys))
+
+
 class TrunkSeg(nn.Module):
     """Seven 3x3 convolutions (two dilated), one or two stride-2 steps: output at 1/out_stride."""
 
@@ -63,6 +100,25 @@ class TrunkSeg(nn.Module):
 
     def forward(self, x):
         return torch.sigmoid(self.net(x))
+
+
+class TrunkSegSkip(nn.Module):
+    """The same encoder, and a decoder that upsamples the 1/4 features to 1/2 and joins the 1/2
+    features (a U-Net skip), for the thin trunk borders: output at 1/2 resolution."""
+
+    def __init__(self, c=(16, 24, 32, 32, 32, 24)):
+        super().__init__()
+        block = lambda i, o, s=1, d=1: [nn.Conv2d(i, o, 3, s, d, dilation=d), nn.BatchNorm2d(o), nn.ReLU()]
+        self.enc_half = nn.Sequential(*block(3, c[0], 2), *block(c[0], c[1]))
+        self.quarter = nn.Sequential(*block(c[1], c[2], 2), *block(c[2], c[3], 1, 2), *block(c[3], c[4], 1, 4),
+                                     *block(c[4], c[5]))
+        self.up = nn.Upsample(scale_factor=2, mode="nearest")
+        self.out = nn.Sequential(*block(c[5] + c[1], c[5]), nn.Conv2d(c[5], 1, 3, 1, 1))
+
+    def forward(self, x):
+        h = self.enc_half(x)
+        q = self.quarter(h)
+        return torch.sigmoid(self.out(torch.cat([self.up(q), h], 1)))
 
 
 def augment(x, y, g):
@@ -97,25 +153,45 @@ def main():
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--width", type=float, default=1.0, help="channel multiplier")
     ap.add_argument("--out-stride", type=int, default=4, choices=[2, 4], help="output resolution divisor")
+    ap.add_argument("--skip", action="store_true", help="decoder with a skip connection (output at 1/2)")
+    ap.add_argument("--synthetic", default="target/synthetic-scenes", help="folder of rendered scenes")
+    ap.add_argument("--synthetic-count", type=int, default=800, help="rendered scenes to train on (0 = none)")
+    ap.add_argument("--synthetic-share", type=float, default=0.5, help="share of each epoch's images that are synthetic")
     a = ap.parse_args()
     seed_everything(a.seed)
     xtr, ytr = load_split(a.data, "train")
     xva, yva = load_split(a.data, "valid")
     xte, yte = load_split(a.data, "test")
     print(f"train {len(xtr)}, valid {len(xva)}, test {len(xte)} images")
-    model = TrunkSeg(tuple(max(4, int(round(c * a.width))) for c in (16, 24, 32, 32, 32, 24)), a.out_stride)
+    if a.synthetic_count > 0:
+        render_scenes(a.synthetic, a.synthetic_count, 11)
+        xsy, ysy = load_synthetic(a.synthetic, a.synthetic_count, np.random.default_rng(a.seed))
+        print(f"synthetic: {len(xsy)} crops of {a.synthetic_count} rendered scenes")
+    else:
+        xsy, ysy = xtr[:0], ytr[:0]
+    widths = tuple(max(4, int(round(c * a.width))) for c in (16, 24, 32, 32, 32, 24))
+    if a.skip:
+        a.out_stride = 2
+        model = TrunkSegSkip(widths)
+    else:
+        model = TrunkSeg(widths, a.out_stride)
     params = sum(p.numel() for p in model.parameters())
     opt = torch.optim.AdamW(model.parameters(), lr=3e-3, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, a.epochs)
     g = torch.Generator().manual_seed(a.seed)
     best, best_state, t0 = -1.0, None, time.time()
     pos = ytr.mean().item()
+    n_syn = min(len(xsy), int(round(len(xtr) * a.synthetic_share / max(1e-9, 1 - a.synthetic_share))))
+    xall, yall = torch.cat([xtr, xsy]), torch.cat([ytr, ysy])
     for ep in range(a.epochs):
         model.train()
-        perm = torch.randperm(len(xtr), generator=g)
+        # Each epoch: every real image, and a fresh draw of n_syn synthetic crops.
+        syn = len(xtr) + torch.randperm(len(xsy), generator=g)[:n_syn]
+        order = torch.cat([torch.arange(len(xtr)), syn])
+        perm = order[torch.randperm(len(order), generator=g)]
         for i in range(0, len(perm), 16):
             idx = perm[i : i + 16]
-            bx, by = zip(*(augment(xtr[j], ytr[j], g) for j in idx))
+            bx, by = zip(*(augment(xall[j], yall[j], g) for j in idx))
             bx, by = torch.stack(bx), torch.stack(by)
             p = model(bx)
             t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
@@ -149,7 +225,9 @@ def main():
         f.write(struct.pack("<II", 128, 128))  # then input, then output at 128/out_stride
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
-    out = {"params": params, "epochs": a.epochs, "seed": a.seed, "width": a.width, "out_stride": a.out_stride, "train_seconds": round(time.time() - t0, 1),
+    out = {"params": params, "epochs": a.epochs, "seed": a.seed, "width": a.width, "out_stride": a.out_stride,
+           "skip": a.skip, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
+           "train_seconds": round(time.time() - t0, 1),
            "valid": va, "test": te, "onnx_bytes": os.path.getsize(onnx_path), "input": [1, 3, 128, 128]}
     json.dump(out, open(os.path.join(a.out, "trunk-seg.metrics.json"), "w"), indent=2)
     print(json.dumps(out, indent=2))

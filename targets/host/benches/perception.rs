@@ -42,6 +42,20 @@ fn frame(c: &mut Criterion) {
     c.bench_function("frame_640x480_to_trunk_points", |b| {
         b.iter(|| black_box(find_trunks(&mut m, &img, &d, &cam, &cfg).unwrap().0.len()))
     });
+    // The parts: the network alone at the working resolution, and the whole segmentation
+    // (resize, network, scores back at 640x480).
+    let (ww, wh) = (256u32, 192u32);
+    let chw = vinepilot::perception::onnx::to_chw(&img, ww, wh);
+    c.bench_function("trunk_model_256x192", |b| {
+        b.iter(|| black_box(m.infer(&chw, ww, wh).unwrap().1))
+    });
+    let mut scores = vec![0u8; (w * h) as usize];
+    c.bench_function("segment_640x480", |b| {
+        b.iter(|| {
+            vinepilot::perception::TrunkDetector::segment(&mut m, &img, &mut scores).unwrap();
+            black_box(scores[0])
+        })
+    });
 }
 
 criterion_group! {

@@ -2,7 +2,8 @@
 //!
 //! `sim` walks a simulated vineyard with the real navigation core and measures it;
 //! `scenarios` lists and prints the built-in scenarios; `demo` feeds a fixed row through the
-//! core. Perception (`segment`, `detect`, `seg-eval`) and replay come with their issues.
+//! core; `detect`, `segment` and `seg-eval` find trunks in real frames; `render-scenes` makes
+//! synthetic training data. Replay comes with its issue.
 
 use vinepilot::{demo, report, run, scenario};
 
@@ -69,6 +70,25 @@ enum Command {
         #[arg(long)]
         model: Option<PathBuf>,
     },
+    /// Render random vineyard scenes with ground-truth masks (synthetic training data):
+    /// DIR/scene-NNNNN.jpg, _mask.png (0 / 255) and _depth.png (16-bit mm).
+    RenderScenes {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of scenes.
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+        count: u64,
+        /// Seed of the set (scene i is a pure function of seed and i).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Image width, pixels (the height keeps the camera's aspect).
+        #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(64..=1280))]
+        width: u32,
+        /// Share of scenes with fog, 0–1.
+        #[arg(long, default_value_t = 0.25, value_parser = share)]
+        fog_share: f64,
+    },
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
     Scenarios {
@@ -109,6 +129,31 @@ fn positive_metres(s: &str) -> Result<f32, String> {
         Ok(_) => Err(format!(
             "`{s}` must be a finite length greater than 0 (metres)"
         )),
+        Err(e) => Err(format!("`{s}` is not a number: {e}")),
+    }
+}
+
+/// Parses a finite, positive scale (metres per depth unit).
+fn positive_scale(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err(format!(
+            "`{s}` must be a finite scale greater than 0 (metres per unit)"
+        )),
+        Err(e) => Err(format!("`{s}` is not a number: {e}")),
+    }
+}
+
+/// Parses a share in 0–1 as f32.
+fn share_f32(s: &str) -> Result<f32, String> {
+    share(s).map(|v| v as f32)
+}
+
+/// Parses a share in 0–1.
+fn share(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("`{s}` must be a share from 0 to 1")),
         Err(e) => Err(format!("`{s}` is not a number: {e}")),
     }
 }
@@ -161,21 +206,32 @@ struct DetectArgs {
     /// The RGB image (PNG or JPEG).
     #[arg(long)]
     rgb: PathBuf,
-    /// The depth image aligned to it (16-bit PNG).
+    /// The depth image aligned to it: a 16-bit PNG, or float32 metres as a NumPy `.npy`.
     #[arg(long)]
     depth: PathBuf,
     /// The camera: a CameraInfo-style YAML/JSON file with K, width and height, or `d435` / `zed`.
     #[arg(long)]
     camera: String,
-    /// Metres per depth unit (0.001 for millimetres, REP 118; 0.0002 for TUM RGB-D).
-    #[arg(long, default_value_t = 0.001)]
-    depth_scale: f32,
+    /// Metres per depth unit (default: 0.001 for a 16-bit PNG, millimetres as REP 118; 0.0002
+    /// for TUM RGB-D; 1 for float depth, already metres).
+    #[arg(long, value_parser = positive_scale)]
+    depth_scale: Option<f32>,
     /// Use the colour segmenter (the lab's red balls) instead of the trunk model.
-    #[arg(long, conflicts_with = "model")]
+    #[arg(long, conflicts_with_all = ["model", "yolo"])]
     colour: bool,
     /// A trunk segmentation model (ONNX) instead of the shipped one.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "yolo")]
     model: Option<PathBuf>,
+    /// An Ultralytics YOLOv8-seg ONNX export (e.g. trained on Roboflow) instead of the shipped
+    /// model.
+    #[arg(long)]
+    yolo: Option<PathBuf>,
+    /// YOLO: minimum class score, 0–1.
+    #[arg(long, default_value_t = 0.25, value_parser = share_f32)]
+    yolo_conf: f32,
+    /// YOLO: the class indices that are trunks (default: all).
+    #[arg(long, value_delimiter = ',')]
+    yolo_classes: Vec<usize>,
     /// Output directory.
     #[arg(long, default_value = "vinepilot-out")]
     out: PathBuf,
@@ -199,17 +255,35 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return fail(e),
     };
-    let dimg = match vinepilot_core::depth::DepthImage::raw(
-        &depth.data,
-        depth.width,
-        depth.height,
-        a.depth_scale,
-    ) {
+    let metres: Vec<f32>;
+    let made = match &depth.data {
+        io::DepthData::Raw16(raw) => vinepilot_core::depth::DepthImage::raw(
+            raw,
+            depth.width,
+            depth.height,
+            a.depth_scale.unwrap_or(0.001),
+        ),
+        io::DepthData::Float(f) => {
+            let k = a.depth_scale.unwrap_or(1.0);
+            metres = f.iter().map(|v| v * k).collect();
+            vinepilot_core::depth::DepthImage::metres(&metres, depth.width, depth.height)
+        }
+    };
+    let dimg = match made {
         Ok(d) => d,
         Err(e) => return fail(format!("{}: {e}", a.depth.display())),
     };
     let mut det: Box<dyn perception::TrunkDetector> = if a.colour {
         Box::new(ColourSegmenter::default())
+    } else if let Some(y) = &a.yolo {
+        match vinepilot::perception::yolo::YoloSeg::from_path(y, None) {
+            Ok(mut m) => {
+                m.params.conf = a.yolo_conf;
+                m.params.classes = a.yolo_classes.clone();
+                Box::new(m)
+            }
+            Err(e) => return fail(e),
+        }
     } else {
         match load_model(a.model.as_deref()) {
             Ok(m) => Box::new(m),
@@ -433,6 +507,28 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("error: {e}");
                     ExitCode::from(2)
+                }
+            }
+        }
+        Command::RenderScenes {
+            out,
+            count,
+            seed,
+            width,
+            fog_share,
+        } => {
+            let opt = vinepilot::sim::scenes::SceneOptions {
+                width_px: width,
+                fog_share,
+            };
+            match vinepilot::sim::scenes::write_set(&out, seed, count, &opt) {
+                Ok(()) => {
+                    println!("wrote {count} scenes to {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
                 }
             }
         }

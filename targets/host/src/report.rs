@@ -154,8 +154,25 @@ pub struct Report {
     pub per_trial: Vec<TrialReport>,
     /// Each target vine of each trial.
     pub per_vine: Vec<VineReport>,
+    /// What the segmenter found in the rendered images (`render` detector only, else `null`).
+    pub perception: Option<PerceptionReport>,
     /// Wall-clock timing (`null` with `--no-timing`).
     pub timing: Option<Timing>,
+}
+
+/// The `render` detector's figures, summed over trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PerceptionReport {
+    /// Frames rendered and segmented.
+    pub frames: u64,
+    /// Detections attributed to a vine (within 0.3 m of it).
+    pub detections_on_vines: u64,
+    /// Detections attributed to a trellis post: false positives on posts.
+    pub detections_on_posts: u64,
+    /// Detections near no object: other false positives.
+    pub detections_on_nothing: u64,
+    /// Share of the true trunk instances in view that a detection found, 0–1.
+    pub instance_recall: f64,
 }
 
 impl Report {
@@ -214,6 +231,18 @@ impl Report {
                 });
             }
         }
+        let stats: Vec<_> = trials.iter().filter_map(|(_, t)| t.render).collect();
+        let perception = (!stats.is_empty()).then(|| {
+            let sum = |f: fn(&crate::sim::rendered::RenderStats) -> u64| stats.iter().map(f).sum();
+            let (inst, found): (u64, u64) = (sum(|s| s.truth_instances), sum(|s| s.truth_found));
+            PerceptionReport {
+                frames: sum(|s| s.frames),
+                detections_on_vines: sum(|s| s.on_vines),
+                detections_on_posts: sum(|s| s.on_posts),
+                detections_on_nothing: sum(|s| s.on_nothing),
+                instance_recall: r4(found as f64 / inst.max(1) as f64),
+            }
+        });
         Report {
             schema: SCHEMA,
             scenario: scenario.name.clone(),
@@ -235,6 +264,7 @@ impl Report {
             final_state,
             per_trial,
             per_vine,
+            perception,
             timing,
         }
     }
@@ -259,6 +289,19 @@ impl Report {
             ),
         );
         m.insert("false_waypoints", self.false_waypoints.to_string());
+        if let Some(p) = &self.perception {
+            m.insert(
+                "perception",
+                format!(
+                    "{} frames; detections on vines {}, on posts {}, on nothing {}; instance recall {:.4}",
+                    p.frames,
+                    p.detections_on_vines,
+                    p.detections_on_posts,
+                    p.detections_on_nothing,
+                    p.instance_recall
+                ),
+            );
+        }
         m.insert(
             "waypoint_error_m",
             format!(

@@ -142,6 +142,26 @@ pub fn summary(reports: &[&Report]) -> String {
             Box::new(|r: &Report| r.false_waypoints.to_string()),
         ),
         (
+            "trunk instance recall",
+            Box::new(|r: &Report| {
+                r.perception.as_ref().map_or("-".into(), |p| {
+                    format!("{:.1} %", 100.0 * p.instance_recall)
+                })
+            }),
+        ),
+        (
+            "detections on posts",
+            Box::new(|r: &Report| {
+                r.perception.as_ref().map_or("-".into(), |p| {
+                    format!(
+                        "{} of {}",
+                        p.detections_on_posts,
+                        p.detections_on_vines + p.detections_on_posts + p.detections_on_nothing
+                    )
+                })
+            }),
+        ),
+        (
             "waypoint error [cm]",
             Box::new(move |r: &Report| {
                 format!(

@@ -17,6 +17,14 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("hyqreal-lab", include_str!("../scenarios/hyqreal-lab.toml")),
     ("fog", include_str!("../scenarios/fog.toml")),
     (
+        "field-row-rendered",
+        include_str!("../scenarios/field-row-rendered.toml"),
+    ),
+    (
+        "fog-rendered",
+        include_str!("../scenarios/fog-rendered.toml"),
+    ),
+    (
         "false-positives",
         include_str!("../scenarios/false-positives.toml"),
     ),
@@ -154,10 +162,29 @@ impl Default for World {
     }
 }
 
-/// The camera and trunk detector (the `oracle` model).
+/// Which detector turns the camera's view into trunk observations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DetectorKind {
+    /// Projects the true objects and synthesises a depth patch per detection (fast; detection
+    /// errors drawn from `miss_prob`, `post_detect_prob`, `false_positives_per_frame`).
+    #[default]
+    Oracle,
+    /// Renders RGB and depth images and runs the shipped trunk segmenter on them (the whole
+    /// chain from pixels; the oracle's detection-error knobs are not used).
+    Render,
+}
+
+/// The camera and trunk detector.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Camera {
+    /// The detector: `oracle` (default) or `render`.
+    pub detector: DetectorKind,
+    /// Width of the rendered images (`render` detector), pixels; the height keeps the robot
+    /// camera's aspect. 64–1280.
+    #[serde(deserialize_with = "render_width")]
+    pub render_width_px: u32,
     /// Farthest distance a trunk is detected at, metres.
     #[serde(deserialize_with = "positive")]
     pub range_m: f64,
@@ -183,7 +210,9 @@ pub struct Camera {
     /// Background false detections per frame (mean), at random places in view.
     #[serde(deserialize_with = "non_negative")]
     pub false_positives_per_frame: f64,
-    /// Fog: a trunk at range z is seen with probability exp(−z / visibility), metres (0 = clear).
+    /// Fog visibility, metres (0 = clear). The oracle sees a trunk at range z with probability
+    /// exp(−z / visibility); the renderer fades colours by exp(−d / visibility) and loses depth
+    /// returns with it.
     #[serde(deserialize_with = "non_negative")]
     pub fog_visibility_m: f64,
 }
@@ -191,6 +220,8 @@ pub struct Camera {
 impl Default for Camera {
     fn default() -> Self {
         Self {
+            detector: DetectorKind::Oracle,
+            render_width_px: 256,
             range_m: 6.0,
             frame_hz: 5.0,
             depth_noise_m: 0.005,
@@ -316,6 +347,17 @@ fn schema_1<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     } else {
         Err(D::Error::custom(format!(
             "schema must be 1 (this vinepilot reads schema 1), got {v}"
+        )))
+    }
+}
+
+fn render_width<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = u32::deserialize(d)?;
+    if (64..=1280).contains(&v) {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "must be 64 to 1280 pixels, got {v}"
         )))
     }
 }

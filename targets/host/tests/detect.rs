@@ -69,7 +69,9 @@ fn finds_both_balls_with_their_depth_and_position() {
     // Instances come in raster order of their first pixel (ball 2 starts higher); sort by column.
     t.sort_by_key(|v| v["u"].as_u64());
     // Ball 1: 16 rows high, its lowest fifth (rows 32..=35) has mean column 13.5 -> 13; the
-    // reference row is 35 - 16/10 = 34. At 1.5 m: x = (13 - 32)·1.5/50 = -0.57, y = (34 - 24)·1.5/50 = 0.3.
+    // reference row is 35 - 16/10 = 34. Its surface is at 1.5 m; its axis half its width (8 px
+    // at 1.5 m with f = 50: 0.12 m) further: z = 1.62, x = (13 - 32)·1.62/50 = -0.6156,
+    // y = (34 - 24)·1.62/50 = 0.324.
     assert_eq!(
         (t[0]["u"].as_u64(), t[0]["v"].as_u64()),
         (Some(13), Some(34))
@@ -81,9 +83,12 @@ fn finds_both_balls_with_their_depth_and_position() {
         .map(|v| v.as_f64().unwrap())
         .collect();
     assert!(
-        (xyz[0] + 0.57).abs() < 1e-4 && (xyz[1] - 0.3).abs() < 1e-4 && (xyz[2] - 1.5).abs() < 1e-4,
+        (xyz[0] + 0.6156).abs() < 1e-4
+            && (xyz[1] - 0.324).abs() < 1e-4
+            && (xyz[2] - 1.62).abs() < 1e-4,
         "{xyz:?}"
     );
+    assert!((t[0]["radius_m"].as_f64().unwrap() - 0.12).abs() < 1e-4);
     assert!((t[1]["depth_m"].as_f64().unwrap() - 2.0).abs() < 1e-4);
     // Ball 2: 26 rows; lowest fifth rows 35..=40, mean column 43.5 -> 43; row 40 - 2 = 38.
     assert_eq!(
@@ -194,4 +199,202 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
         assert!(err.contains(want), "{args:?}: expected `{want}` in: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+}
+
+/// Writes `depth_m` (row-major, `w`×`h`) as a NumPy float32 `.npy`, as `np.save` does.
+fn write_npy(path: &Path, depth_m: &[f32], w: usize, h: usize) {
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({h}, {w}), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    for v in depth_m {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn float_depth_in_metres_gives_the_same_trunks_as_16_bit_millimetres() {
+    let d = scratch("npy");
+    let (r, dp, c) = scene(&d);
+    let mm = image::open(&dp).unwrap().into_luma16();
+    let metres: Vec<f32> = mm.pixels().map(|p| p.0[0] as f32 / 1000.0).collect();
+    let npy = d.join("depth.npy");
+    write_npy(&npy, &metres, 64, 48);
+    let mut outs = Vec::new();
+    for (depth, dir) in [(&dp, "png"), (&npy, "npy")] {
+        let out = d.join(dir);
+        let o = vinepilot(&[
+            "detect",
+            "--rgb",
+            r.to_str().unwrap(),
+            "--depth",
+            depth.to_str().unwrap(),
+            "--camera",
+            c.to_str().unwrap(),
+            "--colour",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("trunks.json")).unwrap())
+                .unwrap();
+        outs.push(j["trunks"].clone());
+    }
+    let (a, b) = (outs[0].as_array().unwrap(), outs[1].as_array().unwrap());
+    assert_eq!((a.len(), b.len()), (2, 2));
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(
+            (&x["u"], &x["v"], &x["area_px"]),
+            (&y["u"], &y["v"], &y["area_px"])
+        );
+        // 1500 mm × 0.001 and 1.5 m differ in the last bit of an f32.
+        let (dx, dy) = (
+            x["depth_m"].as_f64().unwrap(),
+            y["depth_m"].as_f64().unwrap(),
+        );
+        assert!((dx - dy).abs() < 1e-5, "{dx} vs {dy}");
+    }
+    // A .npy of the wrong type or shape is a clear error.
+    let bad = d.join("bad.npy");
+    std::fs::write(
+        &bad,
+        b"\x93NUMPY\x01\x00\x20\x00{'descr': '<f8', 'shape': (2,)}   \n",
+    )
+    .unwrap();
+    let o = vinepilot(&[
+        "detect",
+        "--rgb",
+        r.to_str().unwrap(),
+        "--depth",
+        bad.to_str().unwrap(),
+        "--camera",
+        c.to_str().unwrap(),
+        "--colour",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("expected a NumPy .npy of float32"), "{err}");
+}
+
+#[test]
+fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
+    let d = scratch("badmodel");
+    let (r, dp, c) = scene(&d);
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
+    for (flag, model, want) in [
+        (
+            "--model",
+            "bad-models/gray-input.onnx",
+            "does not take a [1, 3, 32, 32] float image",
+        ),
+        (
+            "--model",
+            "bad-models/three-channel-output.onnx",
+            "expected [1, 1, H/s, W/s]",
+        ),
+        (
+            "--model",
+            "bad-models/two-outputs.onnx",
+            "expected one input `image`",
+        ),
+        (
+            "--model",
+            "bad-models/full-res-output.onnx",
+            "expected 16x16 or 8x8",
+        ),
+        (
+            "--yolo",
+            "bad-models/two-outputs.onnx",
+            "expected a YOLOv8-seg export",
+        ),
+        ("--yolo", "missing.onnx", "cannot read the model"),
+    ] {
+        let path = format!("{fixtures}/{model}");
+        let o = vinepilot(&[
+            "detect",
+            "--rgb",
+            r.to_str().unwrap(),
+            "--depth",
+            dp.to_str().unwrap(),
+            "--camera",
+            c.to_str().unwrap(),
+            flag,
+            &path,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{model}: {err}");
+        assert!(err.contains(want), "{model}: expected `{want}` in: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn detect_runs_a_yolo_export() {
+    let d = scratch("yolo");
+    let (r, dp, c) = scene(&d);
+    let out = d.join("out");
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/yolo/tiny-yoloseg.onnx"
+    );
+    let o = vinepilot(&[
+        "detect",
+        "--rgb",
+        r.to_str().unwrap(),
+        "--depth",
+        dp.to_str().unwrap(),
+        "--camera",
+        c.to_str().unwrap(),
+        "--yolo",
+        model,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trunks.json")).unwrap()).unwrap();
+    assert_eq!(j["detector"], "yolo");
+}
+
+#[test]
+fn touching_trunks_at_different_depths_are_split() {
+    use vinepilot::perception::{Rgb, colour::ColourSegmenter, find_trunks};
+    use vinepilot_core::camera::Intrinsics;
+    use vinepilot_core::depth::DepthImage;
+    // Two red bars that touch (columns 10..=19 at 1.5 m and 20..=29 at 2.5 m), one component.
+    let (w, h) = (48u32, 40u32);
+    let mut rgb = vec![120u8; (w * h * 3) as usize];
+    let mut depth = vec![4.0f32; (w * h) as usize];
+    for y in 5..35 {
+        for x in 10..30 {
+            let i = (y * w + x) as usize;
+            rgb[3 * i..3 * i + 3].copy_from_slice(&[220, 30, 25]);
+            depth[i] = if x < 20 { 1.5 } else { 2.5 };
+        }
+    }
+    let cam = Intrinsics::new(40.0, 40.0, 24.0, 20.0, w, h).unwrap();
+    let d = DepthImage::metres(&depth, w, h).unwrap();
+    let img = Rgb {
+        width: w,
+        height: h,
+        data: &rgb,
+    };
+    let cfg = vinepilot_core::Config::robust().depth;
+    let (mut trunks, _) =
+        find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    trunks.sort_by(|a, b| a.depth_m.total_cmp(&b.depth_m));
+    assert_eq!(trunks.len(), 2, "{trunks:?}");
+    assert!((trunks[0].depth_m - 1.5).abs() < 1e-3 && (trunks[1].depth_m - 2.5).abs() < 1e-3);
+    assert!(trunks[0].u < 20 && trunks[1].u >= 20, "{trunks:?}");
+    // The same bars at one depth stay one trunk.
+    let flat = vec![2.0f32; (w * h) as usize];
+    let d = DepthImage::metres(&flat, w, h).unwrap();
+    let (trunks, _) = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    assert_eq!(trunks.len(), 1);
 }

@@ -1,6 +1,7 @@
 //! Every built-in scenario, run with its own fixed seed, against a snapshot of its key figures;
 //! the fault scenarios end stopped, report the fault, and lose no trunk silently; a report is
-//! byte-identical on one and on two threads.
+//! byte-identical on one and on two threads; the rendered scenarios run the whole chain from
+//! pixels to waypoints.
 use vinepilot::run::{RunSpec, run};
 use vinepilot::scenario::{BUILT_IN, Scenario};
 use vinepilot_core::Config;
@@ -21,7 +22,8 @@ fn spec(s: &Scenario, threads: usize) -> RunSpec<'_> {
 
 #[test]
 fn every_built_in_scenario_matches_its_snapshot() {
-    for (name, _) in BUILT_IN {
+    // The rendered scenarios have their own test (below), run once.
+    for (name, _) in BUILT_IN.iter().filter(|(n, _)| !n.ends_with("-rendered")) {
         let s = Scenario::load(name).unwrap();
         let (report, _) = run(&spec(&s, 2)).unwrap();
         insta::assert_json_snapshot!(format!("scenario_{name}"), report.key_figures());
@@ -105,4 +107,33 @@ fn the_paper_targets_hold() {
         fog.vines_total
     );
     assert_eq!(robust("false-positives").false_waypoints, 0);
+}
+
+/// Issue 5 asks that field-row-rendered reach every vine; it reaches 19 of 20 (the shipped
+/// model's detections on clutter fill the 64-trunk table before the row's end). This holds the
+/// level reached, so a regression fails; the full target is open.
+#[test]
+fn the_rendered_scenarios_run_pixels_to_waypoints() {
+    for name in ["field-row-rendered", "fog-rendered"] {
+        let s = Scenario::load(name).unwrap();
+        let (report, _) = run(&spec(&s, 2)).unwrap();
+        insta::assert_json_snapshot!(format!("scenario_{name}"), report.key_figures());
+        let p = report
+            .perception
+            .as_ref()
+            .expect("the render detector reports perception");
+        assert!(p.frames > 100 && p.detections_on_vines > 0, "{name}: {p:?}");
+        assert!(
+            report.vines_visited * 10 >= report.vines_total * 9,
+            "{name}: {} of {} vines",
+            report.vines_visited,
+            report.vines_total
+        );
+        let most_false = if name == "field-row-rendered" { 0 } else { 3 };
+        assert!(
+            report.false_waypoints <= most_false,
+            "{name}: {}",
+            report.false_waypoints
+        );
+    }
 }

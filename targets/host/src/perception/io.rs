@@ -1,5 +1,5 @@
 //! Reading frames and cameras, writing results: RGB (PNG or JPEG), depth (16-bit PNG with a
-//! scale: REP 118 millimetres = 0.001, TUM RGB-D = 1/5000), and CameraInfo-style camera files
+//! scale: REP 118 millimetres = 0.001, TUM RGB-D = 1/5000; or float32 metres in a NumPy `.npy`), and CameraInfo-style camera files
 //! (JSON or YAML). Every failure is a message that names the file and what was expected.
 
 use super::TrunkPoint;
@@ -32,21 +32,38 @@ pub fn read_rgb(path: &Path) -> Result<RgbFile, String> {
     })
 }
 
-/// A depth image read from a file: raw 16-bit samples.
+/// The samples of a depth image.
+pub enum DepthData {
+    /// Raw 16-bit samples (0 = no return), to be scaled to metres.
+    Raw16(Vec<u16>),
+    /// 32-bit float samples (metres as stored, 0 or NaN = no return), to be scaled if asked.
+    Float(Vec<f32>),
+}
+
+/// A depth image read from a file.
 pub struct DepthFile {
     /// Width, pixels.
     pub width: u32,
     /// Height, pixels.
     pub height: u32,
-    /// Raw samples (0 = no return).
-    pub data: Vec<u16>,
+    /// The samples.
+    pub data: DepthData,
 }
 
-/// Reads a 16-bit single-channel PNG depth image.
+/// Reads a depth image: a single-channel 16-bit PNG, or a 32-bit float NumPy `.npy` array of
+/// shape (height, width) (`<f4`; what `np.save` writes for a ROS `32FC1` image).
 pub fn read_depth(path: &Path) -> Result<DepthFile, String> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
+        let bytes = std::fs::read(path)
+            .map_err(|e| format!("{}: cannot read the depth image ({e})", path.display()))?;
+        return read_npy_f32(&bytes).map_err(|e| format!("{}: {e}", path.display()));
+    }
     let img = image::open(path).map_err(|e| {
         format!(
-            "{}: cannot read the depth image ({e}); expected a 16-bit PNG",
+            "{}: cannot read the depth image ({e}); expected a 16-bit PNG or a float32 .npy",
             path.display()
         )
     })?;
@@ -54,14 +71,77 @@ pub fn read_depth(path: &Path) -> Result<DepthFile, String> {
         image::DynamicImage::ImageLuma16(d) => Ok(DepthFile {
             width: d.width(),
             height: d.height(),
-            data: d.into_raw(),
+            data: DepthData::Raw16(d.into_raw()),
         }),
         other => Err(format!(
-            "{}: depth must be a single-channel 16-bit PNG (millimetres, or --depth-scale metres per unit); this one is {:?}",
+            "{}: depth must be a single-channel 16-bit PNG (millimetres, or --depth-scale metres per unit) or a float32 .npy (metres); this one is {:?}",
             path.display(),
             other.color()
         )),
     }
+}
+
+/// Parses a NumPy `.npy` (version 1–3) holding a C-order little-endian float32 2-D array.
+pub fn read_npy_f32(bytes: &[u8]) -> Result<DepthFile, String> {
+    let expected = "expected a NumPy .npy of float32 ('<f4'), C order, shape (height, width)";
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(format!("not a .npy file; {expected}"));
+    }
+    let (hlen, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        v => return Err(format!(".npy version {v} is not supported; {expected}")),
+    };
+    let header = bytes
+        .get(start..start + hlen)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or_else(|| format!("truncated .npy header; {expected}"))?;
+    let field = |key: &str| {
+        let i = header.find(key)? + key.len();
+        let rest = header[i..].trim_start().strip_prefix(':')?.trim_start();
+        Some(rest)
+    };
+    let descr = field("'descr'").and_then(|r| r.get(1..4));
+    if descr != Some("<f4") {
+        return Err(format!("dtype {descr:?}; {expected}"));
+    }
+    if field("'fortran_order'").is_some_and(|r| r.starts_with("True")) {
+        return Err(format!("Fortran order; {expected}"));
+    }
+    let shape = field("'shape'")
+        .and_then(|r| r.strip_prefix('('))
+        .and_then(|r| r.split(')').next())
+        .ok_or_else(|| format!("no shape in the header; {expected}"))?;
+    let dims: Vec<usize> = shape
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("bad shape ({shape}); {expected}"))?;
+    let [h, w] = dims[..] else {
+        return Err(format!("shape ({shape}) is not 2-D; {expected}"));
+    };
+    let body = &bytes[start + hlen..];
+    if body.len() != 4 * w * h || w == 0 || h == 0 || w > u32::MAX as usize || h > u32::MAX as usize
+    {
+        return Err(format!(
+            "{} data bytes for shape ({h}, {w}); {expected}",
+            body.len()
+        ));
+    }
+    let data = body
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    Ok(DepthFile {
+        width: w as u32,
+        height: h as u32,
+        data: DepthData::Float(data),
+    })
 }
 
 fn number_list(v: &serde_json::Value) -> Option<Vec<f64>> {

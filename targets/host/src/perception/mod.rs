@@ -7,14 +7,16 @@
 //! deprojects the reference pixel with the camera's `K` ([`vinepilot_core::camera`]): a batch
 //! of trunk points in the camera optical frame, each with a quality figure.
 //!
-//! Detectors: [`onnx::OnnxSegmenter`] (the trained trunk segmenter, tract-onnx) and
-//! [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds). The YOLOv8-seg loader is
-//! still to come.
+//! Detectors: [`onnx::OnnxSegmenter`] (the trained trunk segmenter, tract-onnx),
+//! [`yolo::YoloSeg`] (Ultralytics YOLOv8-seg exports, e.g. trained on Roboflow) and
+//! [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds).
 
 pub mod colour;
 pub mod eval;
 pub mod io;
 pub mod onnx;
+pub mod split;
+pub mod yolo;
 
 use serde::Serialize;
 use vinepilot_core::camera::Intrinsics;
@@ -50,8 +52,12 @@ pub struct TrunkPoint {
     pub v: u32,
     /// Depth at the trunk, metres.
     pub depth_m: f32,
-    /// The point in the camera optical frame (x right, y down, z forward), metres.
+    /// The trunk's axis at the reference pixel, in the camera optical frame (x right, y down,
+    /// z forward), metres: the surface point at `depth_m`, pushed back along the ray by half
+    /// the trunk's width measured on the reference row (`radius_m`).
     pub xyz_m: [f32; 3],
+    /// Half the trunk's width on the reference row, metres (at most [`MAX_RADIUS_M`]).
+    pub radius_m: f32,
     /// Quality 0–1: the mean trunk score inside the instance.
     pub quality: f32,
     /// Valid depth pixels the depth rests on.
@@ -62,12 +68,15 @@ pub struct TrunkPoint {
     pub bbox: [u32; 4],
 }
 
+/// The largest trunk radius the surface-to-axis correction assumes, metres.
+pub const MAX_RADIUS_M: f32 = 0.15;
+
 /// Instances smaller than this are speckle, pixels.
 pub const MIN_INSTANCE_PX: u32 = 20;
 
-/// Finds the trunks of one frame: `detector` on `rgb`, instances, robust depth, deprojection.
-/// Returns the trunks and the score map (for overlays). Instances without valid depth are left
-/// out.
+/// Finds the trunks of one frame: `detector` on `rgb`, instances (split by depth where two
+/// trunks touch, [`split::by_depth`]), robust depth, deprojection. Returns the trunks and the
+/// score map (for overlays). Instances without valid depth are left out.
 pub fn find_trunks(
     detector: &mut dyn TrunkDetector,
     rgb: &Rgb<'_>,
@@ -101,7 +110,21 @@ pub fn find_trunks(
     .map_err(|e| e.to_string())?;
     let mut out = Vec::new();
     for i in &inst.items {
-        if let Some(t) = trunk_point(i, &scores, &labels, depth, camera, cfg, w, h) {
+        // Two trunks touching in the image, at different depths, are two trunks.
+        if let Some(parts) = split::by_depth(i, &labels, depth) {
+            for p in &parts {
+                out.extend(trunk_point(
+                    &p.instance,
+                    &scores,
+                    &p.labels,
+                    depth,
+                    camera,
+                    cfg,
+                    w,
+                    h,
+                ));
+            }
+        } else if let Some(t) = trunk_point(i, &scores, &labels, depth, camera, cfg, w, h) {
             out.push(t);
         }
     }
@@ -122,7 +145,13 @@ fn trunk_point(
     let mask = Mask::labelled(labels, w, h, i.label).ok()?;
     let (u, v) = i.reference;
     let s = reliable_depth(depth, u, v, Some((&mask, i.bbox)), cfg).ok()?;
-    let p = camera.deproject(u as f32, v as f32, s.z_m).ok()?;
+    // The depth camera sees the trunk's near surface; its axis is half its width further
+    // along the ray (the width measured on the reference row, at most MAX_RADIUS_M).
+    let row_px = (i.bbox.x0..=i.bbox.x1)
+        .filter(|&x| labels.get((v * w + x) as usize) == Some(&i.label))
+        .count() as f32;
+    let radius = (0.5 * row_px * s.z_m / camera.fx()).min(MAX_RADIUS_M);
+    let p = camera.deproject(u as f32, v as f32, s.z_m + radius).ok()?;
     let score_sum: u64 = labels
         .iter()
         .zip(scores)
@@ -134,6 +163,7 @@ fn trunk_point(
         v,
         depth_m: s.z_m,
         xyz_m: [p.x, p.y, p.z],
+        radius_m: radius,
         quality: (score_sum as f64 / (u64::from(i.area_px.max(1)) * 255) as f64) as f32,
         depth_support_px: s.support_px,
         area_px: i.area_px,

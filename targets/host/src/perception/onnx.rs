@@ -137,7 +137,7 @@ impl OnnxSegmenter {
 
 /// Bilinear sample of a `w`×`h` single-channel float image at (x, y) (pixel centres at
 /// integer + 0.5).
-fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
+pub(crate) fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
     let (fx, fy) = (
         (x - 0.5).clamp(0.0, (w - 1) as f32),
         (y - 0.5).clamp(0.0, (h - 1) as f32),
@@ -150,37 +150,66 @@ fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
         + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay
 }
 
-/// `rgb` resized to `w`×`h` as CHW floats in 0..1.
+/// Bilinear taps along one axis: for each of `n` output samples over `src` input samples, the
+/// two source indices and the weight of the second (pixel centres at integer + 0.5).
+fn taps(n: usize, src: usize) -> Vec<(usize, usize, f32)> {
+    let k = src as f32 / n as f32;
+    (0..n)
+        .map(|i| {
+            let f = ((i as f32 + 0.5) * k - 0.5).clamp(0.0, (src - 1) as f32);
+            let i0 = f.floor() as usize;
+            (i0, (i0 + 1).min(src - 1), f - i0 as f32)
+        })
+        .collect()
+}
+
+/// `rgb` resized to `w`×`h` (bilinear) as CHW floats in 0..1.
 pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
     let (sw, sh) = (rgb.width as usize, rgb.height as usize);
-    let mut out = vec![0.0f32; 3 * (w * h) as usize];
-    let plane = (w * h) as usize;
-    let chan: Vec<Vec<f32>> = (0..3)
-        .map(|c| {
-            rgb.data
-                .iter()
-                .skip(c)
-                .step_by(3)
-                .map(|&v| v as f32 / 255.0)
-                .collect()
-        })
-        .collect();
-    for y in 0..h as usize {
-        for x in 0..w as usize {
-            let (sx, sy) = (
-                (x as f32 + 0.5) * sw as f32 / w as f32,
-                (y as f32 + 0.5) * sh as f32 / h as f32,
-            );
-            for (c, ch) in chan.iter().enumerate() {
-                out[c * plane + y * w as usize + x] = if (w as usize, h as usize) == (sw, sh) {
-                    ch[y * sw + x]
-                } else {
-                    bilinear(ch, sw, sh, sx, sy)
-                };
+    let (w, h) = (w as usize, h as usize);
+    let plane = w * h;
+    let mut out = vec![0.0f32; 3 * plane];
+    let d = rgb.data;
+    if (w, h) == (sw, sh) {
+        for (i, px) in d.chunks_exact(3).enumerate().take(plane) {
+            for c in 0..3 {
+                out[c * plane + i] = f32::from(px[c]) / 255.0;
+            }
+        }
+        return out;
+    }
+    let (tx, ty) = (taps(w, sw), taps(h, sh));
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        let (r0, r1) = (
+            &d[3 * y0 * sw..3 * (y0 + 1) * sw],
+            &d[3 * y1 * sw..3 * (y1 + 1) * sw],
+        );
+        for (x, &(x0, x1, ax)) in tx.iter().enumerate() {
+            for c in 0..3 {
+                let p = |r: &[u8], x: usize| f32::from(r[3 * x + c]);
+                let top = p(r0, x0) + (p(r0, x1) - p(r0, x0)) * ax;
+                let bot = p(r1, x0) + (p(r1, x1) - p(r1, x0)) * ax;
+                out[c * plane + y * w + x] = (top + (bot - top) * ay) / 255.0;
             }
         }
     }
     out
+}
+
+/// The `ow`×`oh` probability map `prob` resized to `w`×`h` (bilinear) as scores 0–255.
+pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, out: &mut [u8]) {
+    let (tx, ty) = (taps(w, ow), taps(h, oh));
+    let mut row = vec![0f32; w];
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        for (r, &(x0, x1, ax)) in row.iter_mut().zip(&tx) {
+            let top = prob[y0 * ow + x0] + (prob[y0 * ow + x1] - prob[y0 * ow + x0]) * ax;
+            let bot = prob[y1 * ow + x0] + (prob[y1 * ow + x1] - prob[y1 * ow + x0]) * ax;
+            *r = top + (bot - top) * ay;
+        }
+        for (o, r) in out[y * w..(y + 1) * w].iter_mut().zip(&row) {
+            *o = (r.clamp(0.0, 1.0) * 255.0).round() as u8;
+        }
+    }
 }
 
 impl TrunkDetector for OnnxSegmenter {
@@ -200,16 +229,7 @@ impl TrunkDetector for OnnxSegmenter {
         );
         let chw = to_chw(rgb, ww, wh);
         let (prob, oh, ow) = self.infer(&chw, ww, wh)?;
-        for y in 0..h as usize {
-            for x in 0..w as usize {
-                let (px, py) = (
-                    (x as f32 + 0.5) * ow as f32 / w as f32,
-                    (y as f32 + 0.5) * oh as f32 / h as f32,
-                );
-                out[y * w as usize + x] =
-                    (bilinear(&prob, ow, oh, px, py).clamp(0.0, 1.0) * 255.0).round() as u8;
-            }
-        }
+        upsample_scores(&prob, ow, oh, w as usize, h as usize, out);
         Ok(())
     }
 }

@@ -13,7 +13,7 @@
 //! `hole_fraction`) with the trunk's instance mask, and runs the core's own reliable depth,
 //! deprojection and transforms on it ([`vinepilot_core::observation::observe`]) with the robot's
 //! *estimated* (odometry) pose, so odometry drift shows in the trunk positions as it would on
-//! the robot. The `render` detector of the perception issue plugs in at [`Detector`].
+//! the robot. The `render` detector ([`super::rendered`]) plugs in at the same [`Detector`] seam.
 
 use super::{Rng, robot::Profile};
 use crate::scenario::{Camera, ObjectKind};
@@ -42,8 +42,11 @@ pub struct Frame {
     pub seen: Vec<usize>,
 }
 
-/// A source of trunk observations for the simulator (the seam for the rendered detector).
+/// A source of trunk observations for the simulator: the [`Oracle`] or the rendered-image
+/// detector ([`super::rendered::Rendered`]).
 pub trait Detector {
+    /// Blinds the camera (a camera-loss fault) or gives it back.
+    fn set_blind(&mut self, blind: bool);
     /// The detections of one frame taken at `t` by a robot truly at `truth_pose` that believes
     /// it is at `odom_pose`.
     fn frame(
@@ -159,6 +162,10 @@ impl<'a> Oracle<'a> {
 }
 
 impl Detector for Oracle<'_> {
+    fn set_blind(&mut self, blind: bool) {
+        self.blind = blind;
+    }
+
     fn frame(
         &mut self,
         t: Instant,

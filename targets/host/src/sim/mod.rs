@@ -12,10 +12,13 @@
 //! seed, so a trial is a pure function of (scenario, profile, seed).
 
 pub mod detector;
+pub mod render;
+pub mod rendered;
 pub mod robot;
+pub mod scenes;
 pub mod world;
 
-use crate::scenario::{FaultKind, Scenario};
+use crate::scenario::{DetectorKind, FaultKind, Scenario};
 use detector::{Detector, Oracle};
 use robot::Profile;
 use vinepilot_core::cluster::{SkipReason, TrunkId, Visit};
@@ -274,6 +277,8 @@ pub struct Trial {
     pub last_status: Option<vinepilot_core::mission::Status>,
     /// The robot stood still at the end (no goal, no task).
     pub stopped: bool,
+    /// What the segmenter found (the `render` detector only).
+    pub render: Option<rendered::RenderStats>,
 }
 
 /// The result for one target vine.
@@ -315,7 +320,16 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
         failing: 0,
         now: Instant::ZERO,
     };
-    let mut detector = Oracle::new(&truth, &scenario.camera, &profile, &cfg.depth);
+    let (mut oracle, mut rendered) = (None, None);
+    let detector: &mut dyn Detector = match scenario.camera.detector {
+        DetectorKind::Oracle => {
+            oracle.insert(Oracle::new(&truth, &scenario.camera, &profile, &cfg.depth))
+        }
+        DetectorKind::Render => rendered.insert(
+            rendered::Rendered::new(&truth, &scenario.camera, &profile, &cfg.depth, seed)
+                .expect("the shipped model loads (tested in tests/model.rs)"),
+        ),
+    };
     let gate = cfg.cluster.gate_radius_m as f64;
     let offset_d = cfg.waypoint.offset_d_m as f64;
     let frame_every = ((1000.0 / scenario.camera.frame_hz) as u64 / STEP_MS).max(1);
@@ -337,6 +351,7 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
         sim_s: 0.0,
         last_status: None,
         stopped: false,
+        render: None,
     };
     let mut goal_of: std::collections::BTreeMap<u32, GoalRecord> = Default::default();
     let mut arrival: std::collections::BTreeMap<u32, f64> = Default::default();
@@ -454,7 +469,7 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
                 FaultKind::Estop => cmds.extend_from_slice(nav.step(t, &Event::EStop)),
             }
         }
-        detector.blind = secs < blind_until;
+        detector.set_blind(secs < blind_until);
 
         cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
         if k % frame_every == 0 {
@@ -495,6 +510,7 @@ pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
     out.sim_s = t.as_micros() as f64 / 1e6;
     out.stopped = walker.target.is_none() && tool.running.is_none();
     out.final_state = nav.state();
+    out.render = rendered.as_ref().map(|r| r.stats);
 
     // Score: every target vine, by the trunks matched to it.
     let table = nav.table();

@@ -1,0 +1,343 @@
+//! The simulator's renderer: RGB and depth images of the vineyard from the robot's camera.
+//!
+//! It draws what made the paper's detector fail (section V: other points of view, fog) and the
+//! distractors of a real row: ground (soil, stones, grass), sky, textured and leaning trunks,
+//! trellis posts (wood or galvanised steel), wires and the drip pipe, a canopy over each vine,
+//! sun shading with cast shadows on the ground, fog, exposure changes and motion blur. Each
+//! pixel's ray (pinhole model of the robot's [`Intrinsics`], scaled to the render size) is
+//! intersected with the objects inside the camera's range: ground plane, vertical (leaning)
+//! cylinders, ellipsoids; wires are rasterised as sampled segments. The depth image is the
+//! optical-frame z of the hit, with per-pixel noise growing with z², holes, and no return from
+//! the sky or beyond the range; fog adds holes with the optical depth. The ground-truth trunk
+//! mask (vines and balls) comes out with it, for training data (`vinepilot render-scenes`).
+//!
+//! Used by the `render` detector ([`super::rendered`]), which runs the real segmenter on these
+//! images, so a scenario exercises the whole chain from pixels to waypoints.
+
+use super::Rng;
+use super::world::Thing;
+use crate::scenario::ObjectKind;
+use vinepilot_core::camera::Intrinsics;
+use vinepilot_core::geometry::{Point3, Transform};
+
+/// How a scene looks: light, weather and camera effects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Look {
+    /// Sun azimuth in the world frame, radians.
+    pub sun_azimuth: f64,
+    /// Sun elevation above the horizon, radians.
+    pub sun_elevation: f64,
+    /// Exposure gain (1 = nominal).
+    pub exposure: f64,
+    /// Fog visibility, metres (0 = clear): colour fades to the fog's by exp(−d / visibility).
+    pub fog_visibility_m: f64,
+    /// Horizontal motion blur, pixels (0 = none).
+    pub blur_px: u32,
+    /// Ground from bare stony soil (0) to grass (1).
+    pub grass: f64,
+    /// Seed of the textures.
+    pub texture_seed: u64,
+}
+
+impl Default for Look {
+    fn default() -> Self {
+        Self {
+            sun_azimuth: 0.8,
+            sun_elevation: 0.7,
+            exposure: 1.0,
+            fog_visibility_m: 0.0,
+            blur_px: 0,
+            grass: 0.3,
+            texture_seed: 1,
+        }
+    }
+}
+
+/// The depth sensor's model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepthModel {
+    /// Farthest return, metres.
+    pub range_m: f64,
+    /// Per-pixel noise at 1 m, metres (grows with z²).
+    pub noise_m: f64,
+    /// Fraction of pixels without a return, 0–1.
+    pub hole_fraction: f64,
+}
+
+/// One rendered frame.
+pub struct Image {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// RGB, 3 bytes a pixel, row-major.
+    pub rgb: Vec<u8>,
+    /// Depth in the optical frame, metres (0 = no return).
+    pub depth: Vec<f32>,
+    /// Ground truth: 255 where a trunk (or ball) is seen, else 0.
+    pub mask: Vec<u8>,
+}
+
+/// `cam` scaled to `width` pixels wide (the height keeps the aspect).
+pub fn scaled(cam: &Intrinsics, width: u32) -> Intrinsics {
+    let s = width as f32 / cam.width() as f32;
+    let h = ((cam.height() as f32 * s).round() as u32).max(1);
+    Intrinsics::new(
+        cam.fx() * s,
+        cam.fy() * s,
+        cam.cx() * s,
+        cam.cy() * s,
+        width.max(1),
+        h,
+    )
+    .unwrap_or(*cam)
+}
+
+#[derive(Clone, Copy)]
+enum Shape {
+    /// Vertical cylinder from z = 0 to `h`, centre leaning by (`lx`, `ly`) per metre of height.
+    Cylinder { r: f64, h: f64, lx: f64, ly: f64 },
+    /// Ellipsoid with radii along x, y, z at height `z`.
+    Ellipsoid { rx: f64, ry: f64, rz: f64, z: f64 },
+}
+
+#[derive(Clone, Copy)]
+struct Prim {
+    x: f64,
+    y: f64,
+    shape: Shape,
+    albedo: [f64; 3],
+    /// Texture: 0 = bark, 1 = smooth (post, ball), 2 = leaves (with holes).
+    texture: u8,
+    trunk: bool,
+    seed: u64,
+}
+
+fn hash(a: i64, b: i64, seed: u64) -> f64 {
+    let mut z = seed
+        ^ (a as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (b as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Smooth value noise in 0..1 on a unit lattice.
+fn noise(x: f64, y: f64, seed: u64) -> f64 {
+    let (ix, iy) = (x.floor(), y.floor());
+    let (fx, fy) = (x - ix, y - iy);
+    let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+    let (i, j) = (ix as i64, iy as i64);
+    let a = hash(i, j, seed) * (1.0 - sx) + hash(i + 1, j, seed) * sx;
+    let b = hash(i, j + 1, seed) * (1.0 - sx) + hash(i + 1, j + 1, seed) * sx;
+    a * (1.0 - sy) + b * sy
+}
+
+fn prims(things: &[Thing], seed: u64) -> Vec<Prim> {
+    let mut out = Vec::with_capacity(things.len() * 2);
+    for (i, t) in things.iter().enumerate() {
+        let s = seed ^ (i as u64).wrapping_mul(0x2545_F491_4F6C_DD1D);
+        let h = |k: i64| hash(i as i64, k, seed);
+        let (ct, st) = (t.tangent.cos(), t.tangent.sin());
+        match t.kind {
+            ObjectKind::Vine => {
+                let r = 0.035 + 0.025 * h(1);
+                let (la, lb) = ((h(2) - 0.5) * 0.2, (h(3) - 0.5) * 0.1);
+                let tone = 0.8 + 0.4 * h(4);
+                out.push(Prim {
+                    x: t.x,
+                    y: t.y,
+                    shape: Shape::Cylinder {
+                        r,
+                        h: 1.05 + 0.15 * h(5),
+                        lx: la * ct - lb * st,
+                        ly: la * st + lb * ct,
+                    },
+                    albedo: [0.32 * tone, 0.24 * tone, 0.17 * tone],
+                    texture: 0,
+                    trunk: true,
+                    seed: s,
+                });
+                let (rx, ry) = (0.45 + 0.15 * h(6), 0.28 + 0.1 * h(7));
+                out.push(Prim {
+                    x: t.x + 0.1 * (h(8) - 0.5),
+                    y: t.y,
+                    // Axis-aligned approximation of a canopy along the row's tangent.
+                    shape: Shape::Ellipsoid {
+                        rx: (rx * ct).hypot(ry * st),
+                        ry: (rx * st).hypot(ry * ct),
+                        rz: 0.3 + 0.1 * h(9),
+                        z: 1.45 + 0.1 * h(10),
+                    },
+                    albedo: [0.18, 0.36 + 0.1 * h(11), 0.12],
+                    texture: 2,
+                    trunk: false,
+                    seed: s,
+                });
+            }
+            ObjectKind::Post => {
+                let steel = h(1) < 0.5;
+                out.push(Prim {
+                    x: t.x,
+                    y: t.y,
+                    shape: Shape::Cylinder {
+                        r: if steel { 0.025 } else { 0.04 },
+                        h: 1.9,
+                        lx: 0.0,
+                        ly: 0.0,
+                    },
+                    albedo: if steel {
+                        [0.55, 0.57, 0.6]
+                    } else {
+                        [0.5, 0.44, 0.36]
+                    },
+                    texture: 1,
+                    trunk: false,
+                    seed: s,
+                });
+            }
+            ObjectKind::Ball => out.push(Prim {
+                x: t.x,
+                y: t.y,
+                shape: Shape::Ellipsoid {
+                    rx: 0.1,
+                    ry: 0.1,
+                    rz: 0.1,
+                    z: 0.2,
+                },
+                albedo: [0.8, 0.08, 0.06],
+                texture: 1,
+                trunk: true,
+                seed: s,
+            }),
+        }
+    }
+    out
+}
+
+/// Ray (origin `o`, direction `d`) against `p`: the ray parameter and the unit normal of the hit.
+fn intersect(p: &Prim, o: [f64; 3], d: [f64; 3]) -> Option<(f64, [f64; 3])> {
+    match p.shape {
+        Shape::Cylinder { r, h, lx, ly } => {
+            // In coordinates sheared by the lean, the cylinder is vertical.
+            let (ox, oy) = (o[0] - p.x - lx * o[2], o[1] - p.y - ly * o[2]);
+            let (dx, dy) = (d[0] - lx * d[2], d[1] - ly * d[2]);
+            let a = dx * dx + dy * dy;
+            let b = 2.0 * (ox * dx + oy * dy);
+            let c = ox * ox + oy * oy - r * r;
+            let disc = b * b - 4.0 * a * c;
+            if a < 1e-12 || disc < 0.0 {
+                return None;
+            }
+            let t = (-b - disc.sqrt()) / (2.0 * a);
+            let z = o[2] + t * d[2];
+            (t > 0.0 && (0.0..=h).contains(&z))
+                .then(|| (t, [(ox + t * dx) / r, (oy + t * dy) / r, 0.0]))
+        }
+        Shape::Ellipsoid { rx, ry, rz, z } => {
+            let oo = [(o[0] - p.x) / rx, (o[1] - p.y) / ry, (o[2] - z) / rz];
+            let dd = [d[0] / rx, d[1] / ry, d[2] / rz];
+            let a = dot(dd, dd);
+            let b = 2.0 * dot(oo, dd);
+            let c = dot(oo, oo) - 1.0;
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let t = (-b - disc.sqrt()) / (2.0 * a);
+            if t <= 0.0 {
+                return None;
+            }
+            let q = [oo[0] + t * dd[0], oo[1] + t * dd[1], oo[2] + t * dd[2]];
+            Some((t, [q[0] / rx, q[1] / ry, q[2] / rz]))
+        }
+    }
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalise(a: [f64; 3]) -> [f64; 3] {
+    let n = dot(a, a).sqrt().max(1e-12);
+    [a[0] / n, a[1] / n, a[2] / n]
+}
+
+/// The renderer for one world.
+pub struct Renderer {
+    prims: Vec<Prim>,
+    /// Wire segments: endpoints and radius, metres.
+    wires: Vec<([f64; 3], [f64; 3], f64)>,
+}
+
+mod draw;
+#[cfg(test)]
+mod tests;
+
+impl Renderer {
+    /// A renderer for `things`; `seed` picks each object's size, lean and colour.
+    pub fn new(things: &[Thing], seed: u64) -> Self {
+        Self {
+            prims: prims(things, seed),
+            wires: draw::wires(things),
+        }
+    }
+
+    /// Renders the view of a camera with intrinsics `cam`, mounted by `mount`
+    /// (`camera_optical → base_link`), on a robot truly at `pose` (x, y metres, yaw radians).
+    pub fn render(
+        &self,
+        cam: &Intrinsics,
+        mount: &Transform,
+        pose: (f64, f64, f64),
+        look: &Look,
+        depth: &DepthModel,
+        rng: &mut Rng,
+    ) -> Image {
+        let (x, y, yaw) = pose;
+        let (c, s) = (yaw.cos(), yaw.sin());
+        let to_world = |p: Point3| {
+            let (bx, by, bz) = (p.x as f64, p.y as f64, p.z as f64);
+            [x + c * bx - s * by, y + s * bx + c * by, bz]
+        };
+        let o = to_world(mount.apply(Point3::new(0.0, 0.0, 0.0)));
+        let axis = |v: Point3| {
+            let w = to_world(mount.apply(v));
+            [w[0] - o[0], w[1] - o[1], w[2] - o[2]]
+        };
+        let (ax, ay, az) = (
+            axis(Point3::new(1.0, 0.0, 0.0)),
+            axis(Point3::new(0.0, 1.0, 0.0)),
+            axis(Point3::new(0.0, 0.0, 1.0)),
+        );
+        let frame = draw::Frame {
+            o,
+            ax,
+            ay,
+            az,
+            cam: *cam,
+            sun: [
+                look.sun_elevation.cos() * look.sun_azimuth.cos(),
+                look.sun_elevation.cos() * look.sun_azimuth.sin(),
+                look.sun_elevation.sin().max(0.05),
+            ],
+        };
+        // Only what can be within range (and a margin for canopies and shadows).
+        let reach = depth.range_m + 3.0;
+        let near: Vec<Prim> = self
+            .prims
+            .iter()
+            .filter(|p| (p.x - o[0]).hypot(p.y - o[1]) < reach)
+            .copied()
+            .collect();
+        let wires: Vec<_> = self
+            .wires
+            .iter()
+            .filter(|(a, b, _)| {
+                (a[0] - o[0]).hypot(a[1] - o[1]) < reach || (b[0] - o[0]).hypot(b[1] - o[1]) < reach
+            })
+            .copied()
+            .collect();
+        draw::draw(&frame, &near, &wires, look, depth, rng)
+    }
+}

@@ -1,0 +1,130 @@
+//! The renderer's geometry and sensor model on scenes with known answers.
+use super::*;
+use crate::sim::world::Thing;
+
+fn one_trunk(x: f64) -> Vec<Thing> {
+    vec![Thing {
+        x,
+        y: 0.0,
+        kind: ObjectKind::Vine,
+        row: None,
+        tangent: 0.0,
+    }]
+}
+
+/// A level camera 0.5 m up at the origin looking along +x, 64×48, f = 40 px.
+fn camera() -> (Intrinsics, Transform) {
+    (
+        Intrinsics::new(40.0, 40.0, 32.0, 24.0, 64, 48).unwrap(),
+        Transform::camera_mount([0.0, 0.0, 0.5], 0.0).unwrap(),
+    )
+}
+
+const CLEAN: DepthModel = DepthModel {
+    range_m: 10.0,
+    noise_m: 0.0,
+    hole_fraction: 0.0,
+};
+
+#[test]
+fn a_trunk_ahead_is_where_the_pinhole_model_puts_it() {
+    let (cam, mount) = camera();
+    let r = Renderer::new(&one_trunk(3.0), 1);
+    let img = r.render(
+        &cam,
+        &mount,
+        (0.0, 0.0, 0.0),
+        &Look::default(),
+        &CLEAN,
+        &mut Rng::new(1),
+    );
+    let at = |u: usize, v: usize| v * 64 + u;
+    // The centre column at the camera's height hits the trunk's front face: z = 3 − r, with
+    // r in 0.035–0.06 m and the trunk's lean moving it by at most ±0.05 m at 0.5 m height.
+    let z = img.depth[at(32, 24)] as f64;
+    assert!((2.89..=3.02).contains(&z), "depth {z}");
+    assert_eq!(img.mask[at(32, 24)], 255);
+    // The trunk is 2r ≈ 0.07–0.12 m wide: 1–2 px at 3 m with f = 40; well off to the side is ground.
+    assert_eq!(img.mask[at(5, 40)], 0);
+    // A ground pixel below the horizon: z = h·f / (v − cy) for a level camera.
+    let zg = img.depth[at(5, 44)] as f64;
+    assert!((zg - 0.5 * 40.0 / 20.0).abs() < 0.05, "ground depth {zg}");
+    // The sky has no return.
+    assert_eq!(img.depth[at(5, 2)], 0.0);
+}
+
+#[test]
+fn the_sensor_model_drops_returns_beyond_range_and_at_the_hole_rate() {
+    let (cam, mount) = camera();
+    let r = Renderer::new(&one_trunk(3.0), 1);
+    let short = DepthModel {
+        range_m: 2.0,
+        ..CLEAN
+    };
+    let img = r.render(
+        &cam,
+        &mount,
+        (0.0, 0.0, 0.0),
+        &Look::default(),
+        &short,
+        &mut Rng::new(1),
+    );
+    assert!(img.depth.iter().all(|&z| z <= 2.0));
+    assert_eq!(
+        img.depth[24 * 64 + 32],
+        0.0,
+        "the trunk at 3 m is beyond range"
+    );
+    let holes = DepthModel {
+        hole_fraction: 0.5,
+        ..CLEAN
+    };
+    let img = r.render(
+        &cam,
+        &mount,
+        (0.0, 0.0, 0.0),
+        &Look::default(),
+        &holes,
+        &mut Rng::new(1),
+    );
+    let ground: Vec<f32> = img.depth[(30 * 64)..].to_vec();
+    let missing = ground.iter().filter(|&&z| z == 0.0).count() as f64 / ground.len() as f64;
+    assert!((0.4..0.6).contains(&missing), "hole share {missing}");
+}
+
+#[test]
+fn fog_washes_out_distant_contrast_and_depth() {
+    let (cam, mount) = camera();
+    let r = Renderer::new(&one_trunk(6.0), 1);
+    let clear = r.render(
+        &cam,
+        &mount,
+        (0.0, 0.0, 0.0),
+        &Look::default(),
+        &CLEAN,
+        &mut Rng::new(1),
+    );
+    let foggy_look = Look {
+        fog_visibility_m: 2.0,
+        ..Look::default()
+    };
+    let fog = r.render(
+        &cam,
+        &mount,
+        (0.0, 0.0, 0.0),
+        &foggy_look,
+        &CLEAN,
+        &mut Rng::new(1),
+    );
+    let i = 3 * (24 * 64 + 32);
+    let luma = |img: &Image| img.rgb[i..i + 3].iter().map(|&c| c as u32).sum::<u32>();
+    // The dark trunk at 6 m turns toward the light fog colour.
+    assert!(
+        luma(&fog) > luma(&clear) + 200,
+        "{} vs {}",
+        luma(&fog),
+        luma(&clear)
+    );
+    let valid = |img: &Image| img.depth.iter().filter(|&&z| z > 0.0).count();
+    assert!(valid(&fog) < valid(&clear));
+}

@@ -1,0 +1,204 @@
+//! The `render` detector: the whole chain from pixels to observations.
+//!
+//! Each frame, [`super::render`] draws the RGB and depth images the robot's camera would take
+//! from its *true* pose (scaled to `render_width_px`), and the real perception pipeline runs on
+//! them: the shipped [`OnnxSegmenter`], the core's instance extraction, robust depth inside each
+//! instance's mask and deprojection ([`crate::perception::find_trunks`]). The camera-frame points
+//! are then mapped to `odom` with the robot's *estimated* pose, as the robot would do. Nothing
+//! of the truth reaches the navigator; the truth is only used afterwards, to say which object
+//! each detection was (for the map and the false-positive count on posts).
+
+use super::detector::{Detector, Frame};
+use super::render::{DepthModel, Look, Renderer, scaled};
+use super::{Rng, robot::Profile};
+use crate::perception::{Rgb, find_trunks, onnx::OnnxSegmenter};
+use crate::scenario::{Camera, ObjectKind};
+use crate::sim::world::Truth;
+use vinepilot_core::camera::Intrinsics;
+use vinepilot_core::config::DepthConfig;
+use vinepilot_core::depth::DepthImage;
+use vinepilot_core::geometry::{Point3, Transform};
+use vinepilot_core::instance;
+use vinepilot_core::observation::CameraPose;
+use vinepilot_core::{Instant, Observation, Pose2};
+
+/// A detection is attributed to the nearest object within this distance, metres.
+const ATTRIBUTION_M: f64 = 0.3;
+
+/// Counts of what the segmenter found, over a trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderStats {
+    /// Frames rendered and segmented.
+    pub frames: u64,
+    /// Detections on a vine (or ball).
+    pub on_vines: u64,
+    /// Detections on a trellis post (false positives).
+    pub on_posts: u64,
+    /// Detections on nothing within [`ATTRIBUTION_M`] (false positives).
+    pub on_nothing: u64,
+    /// Ground-truth trunk instances in view (connected parts of the true trunk mask of at
+    /// least [`crate::perception::MIN_INSTANCE_PX`] pixels), summed over frames.
+    pub truth_instances: u64,
+    /// Of those, the ones with a detection's reference pixel inside their box (±2 px).
+    pub truth_found: u64,
+}
+
+/// The rendered-image detector.
+pub struct Rendered<'a> {
+    truth: &'a Truth,
+    camera: &'a Camera,
+    depth_cfg: &'a DepthConfig,
+    mount: Transform,
+    cam: Intrinsics,
+    renderer: Renderer,
+    segmenter: OnnxSegmenter,
+    look: Look,
+    blind: bool,
+    /// What the segmenter found so far.
+    pub stats: RenderStats,
+}
+
+impl<'a> Rendered<'a> {
+    /// A rendering detector for `truth` seen with `camera` on `profile`, with the shipped model.
+    pub fn new(
+        truth: &'a Truth,
+        camera: &'a Camera,
+        profile: &'a Profile,
+        depth_cfg: &'a DepthConfig,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let cam = scaled(&profile.camera, camera.render_width_px);
+        let mut segmenter = OnnxSegmenter::shipped()?;
+        segmenter.max_side = cam.width().max(cam.height());
+        Ok(Self {
+            truth,
+            camera,
+            depth_cfg,
+            mount: profile.mount(),
+            cam,
+            renderer: Renderer::new(&truth.things, seed),
+            segmenter,
+            look: Look {
+                fog_visibility_m: camera.fog_visibility_m,
+                texture_seed: seed,
+                ..Look::default()
+            },
+            blind: false,
+            stats: RenderStats::default(),
+        })
+    }
+
+    /// The index of the object nearest to world point (`x`, `y`), if within [`ATTRIBUTION_M`].
+    fn attribute(&self, x: f64, y: f64) -> Option<usize> {
+        let (mut best, mut best_d) = (None, ATTRIBUTION_M);
+        for (i, t) in self.truth.things.iter().enumerate() {
+            let d = (t.x - x).hypot(t.y - y);
+            if d < best_d {
+                (best, best_d) = (Some(i), d);
+            }
+        }
+        best
+    }
+}
+
+impl Detector for Rendered<'_> {
+    fn set_blind(&mut self, blind: bool) {
+        self.blind = blind;
+    }
+
+    fn frame(
+        &mut self,
+        t: Instant,
+        truth_pose: (f64, f64, f64),
+        odom: Pose2,
+        rng: &mut Rng,
+    ) -> Frame {
+        let mut f = Frame {
+            observations: Vec::new(),
+            depth_ok: !self.blind,
+            seen: Vec::new(),
+        };
+        if self.blind {
+            return f;
+        }
+        let sensor = DepthModel {
+            range_m: self.camera.range_m,
+            noise_m: self.camera.depth_noise_m,
+            hole_fraction: self.camera.hole_fraction,
+        };
+        let img =
+            self.renderer
+                .render(&self.cam, &self.mount, truth_pose, &self.look, &sensor, rng);
+        self.stats.frames += 1;
+        let (Ok(depth), Ok(cam_pose), Ok(true_pose)) = (
+            DepthImage::metres(&img.depth, img.width, img.height),
+            CameraPose::new(&self.mount, odom),
+            CameraPose::new(
+                &self.mount,
+                Pose2::new(
+                    truth_pose.0 as f32,
+                    truth_pose.1 as f32,
+                    truth_pose.2 as f32,
+                ),
+            ),
+        ) else {
+            return f;
+        };
+        let rgb = Rgb {
+            width: img.width,
+            height: img.height,
+            data: &img.rgb,
+        };
+        let Ok((trunks, _)) =
+            find_trunks(&mut self.segmenter, &rgb, &depth, &self.cam, self.depth_cfg)
+        else {
+            return f;
+        };
+        // Instance recall against the true mask.
+        let n = img.mask.len();
+        let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
+        if let Ok(truth) = instance::extract(
+            &img.mask,
+            img.width,
+            img.height,
+            128,
+            crate::perception::MIN_INSTANCE_PX,
+            &mut scratch,
+            &mut labels,
+        ) {
+            for g in &truth.items {
+                self.stats.truth_instances += 1;
+                let b = g.bbox;
+                if trunks.iter().any(|t| {
+                    t.u + 2 >= b.x0 && t.u <= b.x1 + 2 && t.v + 2 >= b.y0 && t.v <= b.y1 + 2
+                }) {
+                    self.stats.truth_found += 1;
+                }
+            }
+        }
+        for tp in trunks {
+            let p = Point3::new(tp.xyz_m[0], tp.xyz_m[1], tp.xyz_m[2]);
+            let Ok(q) = cam_pose.to_odom(p) else { continue };
+            f.observations.push(Observation {
+                position: q.xy(),
+                time: t,
+                quality: tp.quality,
+                support_px: tp.depth_support_px,
+            });
+            if let Ok(w) = true_pose.to_odom(p) {
+                match self.attribute(w.x as f64, w.y as f64) {
+                    Some(i) => {
+                        f.seen.push(i);
+                        if self.truth.things[i].kind == ObjectKind::Post {
+                            self.stats.on_posts += 1;
+                        } else {
+                            self.stats.on_vines += 1;
+                        }
+                    }
+                    None => self.stats.on_nothing += 1,
+                }
+            }
+        }
+        f
+    }
+}

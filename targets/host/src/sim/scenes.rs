@@ -1,0 +1,160 @@
+//! Random rendered vineyard scenes with ground-truth trunk masks: the synthetic half of the
+//! trunk model's training data (`vinepilot render-scenes`, used by `tools/train/train.py`).
+//!
+//! Each scene draws a random vineyard (spacing, aisle width, posts, jitter, missing vines), a
+//! random robot (camera and mount of either profile), a random pose in the first aisle (looking
+//! along the row, or turned toward it for close-ups like the real thumbnails), and a random
+//! [`Look`]: sun, exposure, fog, motion blur, grass. Everything comes from the scene's seed, so
+//! a scene set is reproducible.
+
+use super::Rng;
+use super::render::{DepthModel, Image, Look, Renderer, scaled};
+use super::robot::Profile;
+use super::world::Truth;
+use crate::scenario::{RobotKind, World};
+use std::path::Path;
+use vinepilot_hal::fault::SplitMix64;
+
+/// The options of a scene set.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneOptions {
+    /// Image width, pixels (the height keeps the camera's aspect).
+    pub width_px: u32,
+    /// Share of scenes with fog, 0–1.
+    pub fog_share: f64,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        Self {
+            width_px: 256,
+            fog_share: 0.25,
+        }
+    }
+}
+
+/// Scene number `index` of the set with `seed`.
+pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
+    let mut rng = Rng::new(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let u = |r: &mut Rng, a: f64, b: f64| a + (b - a) * r.unit();
+    let world = World {
+        vines_per_row: 12,
+        spacing_m: u(&mut rng, 0.7, 1.3),
+        row_spacing_m: u(&mut rng, 2.0, 3.0),
+        jitter_m: u(&mut rng, 0.0, 0.08),
+        missing: u(&mut rng, 0.0, 0.15),
+        posts_every: [0, 3, 4, 5, 6][(rng.unit() * 5.0) as usize % 5],
+        bend_rad: u(&mut rng, -0.2, 0.2),
+        ..World::default()
+    };
+    let truth = Truth::build(&world, &mut SplitMix64::new(rng.bits()));
+    let profile = Profile::of(if rng.unit() < 0.5 {
+        RobotKind::Aliengo
+    } else {
+        RobotKind::Hyqreal
+    });
+    let cam = scaled(&profile.camera, opt.width_px);
+    let (sx, sy, syaw) = truth.aisles[0].start;
+    let along = u(&mut rng, 1.0, 7.0);
+    // Looking along the row most of the time, turned toward the row for close-ups otherwise.
+    let turn = if rng.unit() < 0.6 {
+        u(&mut rng, -0.25, 0.35)
+    } else {
+        u(&mut rng, 0.6, 1.5)
+    };
+    let side = u(&mut rng, -0.4, 0.5);
+    let pose = (
+        sx + along * syaw.cos() - side * syaw.sin(),
+        sy + along * syaw.sin() + side * syaw.cos(),
+        syaw + turn,
+    );
+    // ±3.14 rad rather than ±π: the scene set the shipped model trained on was drawn so.
+    #[allow(clippy::approx_constant)]
+    let look = Look {
+        sun_azimuth: u(&mut rng, -3.14, 3.14),
+        sun_elevation: u(&mut rng, 0.2, 1.3),
+        exposure: u(&mut rng, 0.6, 1.4),
+        fog_visibility_m: if rng.unit() < opt.fog_share {
+            u(&mut rng, 2.5, 12.0)
+        } else {
+            0.0
+        },
+        blur_px: if rng.unit() < 0.3 {
+            1 + (rng.unit() * 2.0) as u32
+        } else {
+            0
+        },
+        grass: u(&mut rng, 0.0, 0.8),
+        texture_seed: rng.bits(),
+    };
+    let sensor = DepthModel {
+        range_m: 8.0,
+        noise_m: 0.005,
+        hole_fraction: 0.1,
+    };
+    Renderer::new(&truth.things, rng.bits()).render(
+        &cam,
+        &profile.mount(),
+        pose,
+        &look,
+        &sensor,
+        &mut rng,
+    )
+}
+
+/// Writes scenes `0..count` of the set with `seed` into `dir`: `scene-NNNNN.jpg` (RGB, quality
+/// 92), `scene-NNNNN_mask.png` (0 / 255) and `scene-NNNNN_depth.png` (16-bit, millimetres,
+/// 0 = no return): the layout `vinepilot seg-eval` and `tools/train/train.py` read.
+pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create ({e})", dir.display()))?;
+    for i in 0..count {
+        let img = scene(seed, i, opt);
+        let (w, h) = (img.width, img.height);
+        let stem = dir.join(format!("scene-{i:05}"));
+        let save = |r: image::ImageResult<()>, what: &str| {
+            r.map_err(|e| format!("{}{what}: cannot write ({e})", stem.display()))
+        };
+        let rgb = image::RgbImage::from_raw(w, h, img.rgb).ok_or("RGB buffer size")?;
+        let mut jpg = std::fs::File::create(stem.with_extension("jpg"))
+            .map_err(|e| format!("{}.jpg: cannot create ({e})", stem.display()))?;
+        save(
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpg, 92).encode_image(&rgb),
+            ".jpg",
+        )?;
+        let mask = image::GrayImage::from_raw(w, h, img.mask).ok_or("mask buffer size")?;
+        let name = |suffix: &str| {
+            let mut p = stem.clone().into_os_string();
+            p.push(suffix);
+            std::path::PathBuf::from(p)
+        };
+        save(mask.save(name("_mask.png")), "_mask.png")?;
+        let mm: Vec<u16> = img
+            .depth
+            .iter()
+            .map(|&z| (z * 1000.0).round().clamp(0.0, 65535.0) as u16)
+            .collect();
+        let depth = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, mm)
+            .ok_or("depth buffer size")?;
+        save(depth.save(name("_depth.png")), "_depth.png")?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenes_are_reproducible_and_show_trunks() {
+        let opt = SceneOptions::default();
+        let (a, b) = (scene(3, 5, &opt), scene(3, 5, &opt));
+        assert_eq!(a.rgb, b.rgb);
+        assert_eq!(a.mask, b.mask);
+        assert_ne!(scene(3, 6, &opt).rgb, a.rgb);
+        // Over a few scenes, trunks are in view and the mask marks them.
+        let trunk_px: usize = (0..8)
+            .map(|i| scene(1, i, &opt).mask.iter().filter(|&&m| m == 255).count())
+            .sum();
+        assert!(trunk_px > 500, "{trunk_px} trunk pixels in 8 scenes");
+    }
+}

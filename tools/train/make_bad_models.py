@@ -1,0 +1,50 @@
+#!/usr/bin/env python3
+"""Make the ONNX fixtures for the "model that does not fit" tests (`targets/host/tests/model.rs`).
+
+    pip install torch onnx                    # development only
+    python3 tools/train/make_bad_models.py --out targets/host/tests/fixtures/bad-models
+
+Each is a valid, loadable ONNX model (opset 17, a few hundred bytes) that is not a trunk
+segmenter or a YOLOv8-seg export:
+- `gray-input.onnx`: input [1, 1, H, W] (one channel, not RGB);
+- `three-channel-output.onnx`: input [1, 3, H, W], output [1, 3, H, W] (not one probability map);
+- `two-outputs.onnx`: one input, two outputs (a segmenter has one);
+- `full-res-output.onnx`: output at the input's resolution [1, 1, H, W] (stride 1, not 2 or 4).
+"""
+import argparse, os
+
+import torch
+import torch.nn as nn
+
+
+class Two(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.a = nn.Conv2d(3, 1, 3, 4, 1)
+        self.b = nn.Conv2d(3, 1, 3, 4, 1)
+
+    def forward(self, x):
+        return self.a(x), self.b(x)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    torch.manual_seed(1)
+    cases = {
+        "gray-input.onnx": (nn.Conv2d(1, 1, 3, 4, 1), (1, 1, 32, 32), ["trunk"]),
+        "three-channel-output.onnx": (nn.Conv2d(3, 3, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
+        "two-outputs.onnx": (Two(), (1, 3, 32, 32), ["a", "b"]),
+        "full-res-output.onnx": (nn.Conv2d(3, 1, 3, 1, 1), (1, 3, 32, 32), ["trunk"]),
+    }
+    for name, (m, shape, outs) in cases.items():
+        path = os.path.join(a.out, name)
+        torch.onnx.export(m.eval(), torch.zeros(shape), path, input_names=["image"], output_names=outs,
+                          opset_version=17, dynamic_axes={"image": {2: "h", 3: "w"}}, dynamo=False)
+        print(path, os.path.getsize(path), "bytes")
+
+
+if __name__ == "__main__":
+    main()
