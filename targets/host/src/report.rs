@@ -171,6 +171,8 @@ pub struct PerceptionReport {
     pub detections_on_posts: u64,
     /// Detections near no object: other false positives.
     pub detections_on_nothing: u64,
+    /// Detections dropped as farther than `trunk_range_m`.
+    pub detections_beyond_range: u64,
     /// Share of the true trunk instances in view that a detection found, 0–1.
     pub instance_recall: f64,
 }
@@ -240,6 +242,7 @@ impl Report {
                 detections_on_vines: sum(|s| s.on_vines),
                 detections_on_posts: sum(|s| s.on_posts),
                 detections_on_nothing: sum(|s| s.on_nothing),
+                detections_beyond_range: sum(|s| s.beyond_range),
                 instance_recall: r4(found as f64 / inst.max(1) as f64),
             }
         });

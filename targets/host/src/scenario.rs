@@ -185,6 +185,11 @@ pub struct Camera {
     /// camera's aspect. 64–1280.
     #[serde(deserialize_with = "render_width")]
     pub render_width_px: u32,
+    /// `render` detector: trunks found farther than this are dropped, metres. At 256 px a trunk
+    /// beyond about 4.5 m is 2–3 px wide, and the trunks further along the row merge into one
+    /// blob whose depth lands between them.
+    #[serde(deserialize_with = "positive")]
+    pub trunk_range_m: f64,
     /// Farthest distance a trunk is detected at, metres.
     #[serde(deserialize_with = "positive")]
     pub range_m: f64,
@@ -222,6 +227,7 @@ impl Default for Camera {
         Self {
             detector: DetectorKind::Oracle,
             render_width_px: 256,
+            trunk_range_m: 4.5,
             range_m: 6.0,
             frame_hz: 5.0,
             depth_noise_m: 0.005,

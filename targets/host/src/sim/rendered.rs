@@ -36,6 +36,8 @@ pub struct RenderStats {
     pub on_posts: u64,
     /// Detections on nothing within [`ATTRIBUTION_M`] (false positives).
     pub on_nothing: u64,
+    /// Detections dropped as farther than `trunk_range_m`.
+    pub beyond_range: u64,
     /// Ground-truth trunk instances in view (connected parts of the true trunk mask of at
     /// least [`crate::perception::MIN_INSTANCE_PX`] pixels), summed over frames.
     pub truth_instances: u64,
@@ -177,6 +179,10 @@ impl Detector for Rendered<'_> {
             }
         }
         for tp in trunks {
+            if f64::from(tp.depth_m) > self.camera.trunk_range_m {
+                self.stats.beyond_range += 1;
+                continue;
+            }
             let p = Point3::new(tp.xyz_m[0], tp.xyz_m[1], tp.xyz_m[2]);
             let Ok(q) = cam_pose.to_odom(p) else { continue };
             f.observations.push(Observation {
