@@ -121,7 +121,28 @@ class TrunkSegSkip(nn.Module):
         return torch.sigmoid(self.out(torch.cat([self.up(q), h], 1)))
 
 
-def augment(x, y, g):
+def rescale(x, y, g):
+    """Random zoom 0.75-1.33 about a random centre, cropped or edge-padded back to the size:
+    the same trunk seen nearer or farther."""
+    h, w = x.shape[-2:]
+    k = float(torch.exp((torch.rand(1, generator=g) - 0.5) * 0.575))
+    nh, nw = max(8, int(round(h * k))), max(8, int(round(w * k)))
+    xs = F.interpolate(x[None], size=(nh, nw), mode="bilinear", align_corners=False)[0]
+    ys = (F.interpolate(y[None], size=(nh, nw), mode="bilinear", align_corners=False)[0] > 0.5).float()
+    if k >= 1:
+        oy = int(torch.randint(0, nh - h + 1, (1,), generator=g))
+        ox = int(torch.randint(0, nw - w + 1, (1,), generator=g))
+        return xs[:, oy:oy + h, ox:ox + w], ys[:, oy:oy + h, ox:ox + w]
+    py, px = h - nh, w - nw
+    top = int(torch.randint(0, py + 1, (1,), generator=g))
+    left = int(torch.randint(0, px + 1, (1,), generator=g))
+    pad = (left, px - left, top, py - top)
+    return F.pad(xs[None], pad, mode="replicate")[0], F.pad(ys[None], pad, mode="replicate")[0]
+
+
+def augment(x, y, g, scale=False):
+    if scale and torch.rand(1, generator=g) < 0.5:
+        x, y = rescale(x, y, g)
     if torch.rand(1, generator=g) < 0.5:
         x, y = x.flip(-1), y.flip(-1)
     b = 0.7 + 0.6 * torch.rand(1, generator=g)
@@ -154,6 +175,7 @@ def main():
     ap.add_argument("--width", type=float, default=1.0, help="channel multiplier")
     ap.add_argument("--out-stride", type=int, default=4, choices=[2, 4], help="output resolution divisor")
     ap.add_argument("--skip", action="store_true", help="decoder with a skip connection (output at 1/2)")
+    ap.add_argument("--scale-aug", action="store_true", help="random zoom 0.75-1.33 on half the images")
     ap.add_argument("--synthetic", default="target/synthetic-scenes", help="folder of rendered scenes")
     ap.add_argument("--synthetic-count", type=int, default=800, help="rendered scenes to train on (0 = none)")
     ap.add_argument("--synthetic-share", type=float, default=0.5, help="share of each epoch's images that are synthetic")
@@ -191,7 +213,7 @@ def main():
         perm = order[torch.randperm(len(order), generator=g)]
         for i in range(0, len(perm), 16):
             idx = perm[i : i + 16]
-            bx, by = zip(*(augment(xall[j], yall[j], g) for j in idx))
+            bx, by = zip(*(augment(xall[j], yall[j], g, a.scale_aug) for j in idx))
             bx, by = torch.stack(bx), torch.stack(by)
             p = model(bx)
             t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
@@ -226,7 +248,7 @@ def main():
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
     out = {"params": params, "epochs": a.epochs, "seed": a.seed, "width": a.width, "out_stride": a.out_stride,
-           "skip": a.skip, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
+           "skip": a.skip, "scale_aug": a.scale_aug, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
            "train_seconds": round(time.time() - t0, 1),
            "valid": va, "test": te, "onnx_bytes": os.path.getsize(onnx_path), "input": [1, 3, 128, 128]}
     json.dump(out, open(os.path.join(a.out, "trunk-seg.metrics.json"), "w"), indent=2)

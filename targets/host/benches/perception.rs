@@ -32,7 +32,11 @@ fn frame(c: &mut Criterion) {
     }
     let cam = Intrinsics::realsense_d435_640x480();
     let d = DepthImage::raw(&depth, w, h, 0.001).unwrap();
-    let mut m = OnnxSegmenter::shipped().unwrap();
+    // VINEPILOT_BENCH_MODEL=path benchmarks another trunk model (ONNX) instead of the shipped one.
+    let mut m = match std::env::var_os("VINEPILOT_BENCH_MODEL") {
+        Some(p) => OnnxSegmenter::from_path(std::path::Path::new(&p)).unwrap(),
+        None => OnnxSegmenter::shipped().unwrap(),
+    };
     let cfg = Config::robust().depth;
     let img = Rgb {
         width: w,

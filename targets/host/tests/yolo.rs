@@ -148,6 +148,18 @@ fn models_that_are_not_yolo_seg_exports_are_clear_errors() {
     .unwrap();
     let e = YoloSeg::from_bytes(&gray, None).err().unwrap();
     assert!(e.contains("input has shape"), "{e}");
+    // A dynamic export (these fixtures have symbolic H and W) loads through
+    // `with_ignore_value_info` at the given size, and its outputs are then checked.
+    let two = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/bad-models/two-outputs.onnx"
+    ))
+    .unwrap();
+    let e = YoloSeg::from_bytes(&two, Some((64, 32))).err().unwrap();
+    // It loaded and ran at 64x32; its two rank-4 outputs are not boxes and prototypes.
+    assert!(e.contains("one rank-3 output (boxes)"), "{e}");
+    let e = YoloSeg::from_bytes(&two, Some((100, 64))).err().unwrap();
+    assert!(e.contains("multiples of 32"), "{e}");
     // A dynamic model at a size that is not a multiple of 32.
     let e = YoloSeg::from_bytes(&gray, Some((100, 64))).err().unwrap();
     assert!(

@@ -152,11 +152,12 @@ fn trunk_point(
         .count() as f32;
     let radius = (0.5 * row_px * s.z_m / camera.fx()).min(MAX_RADIUS_M);
     let p = camera.deproject(u as f32, v as f32, s.z_m + radius).ok()?;
-    let score_sum: u64 = labels
-        .iter()
-        .zip(scores)
-        .filter(|(l, _)| **l == i.label)
-        .map(|(_, s)| u64::from(*s))
+    // Only the instance's box holds its pixels.
+    let b = i.bbox;
+    let score_sum: u64 = (b.y0..=b.y1)
+        .flat_map(|y| (b.x0..=b.x1).map(move |x| (y * w + x) as usize))
+        .filter(|&k| labels.get(k) == Some(&i.label))
+        .map(|k| u64::from(scores.get(k).copied().unwrap_or(0)))
         .sum();
     Some(TrunkPoint {
         u,

@@ -197,17 +197,21 @@ pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
 }
 
 /// The `ow`×`oh` probability map `prob` resized to `w`×`h` (bilinear) as scores 0–255.
+/// Separable: each source row is first interpolated to the full width, then each output row is
+/// one blend of two of those rows.
 pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, out: &mut [u8]) {
     let (tx, ty) = (taps(w, ow), taps(h, oh));
-    let mut row = vec![0f32; w];
-    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
-        for (r, &(x0, x1, ax)) in row.iter_mut().zip(&tx) {
-            let top = prob[y0 * ow + x0] + (prob[y0 * ow + x1] - prob[y0 * ow + x0]) * ax;
-            let bot = prob[y1 * ow + x0] + (prob[y1 * ow + x1] - prob[y1 * ow + x0]) * ax;
-            *r = top + (bot - top) * ay;
+    let mut wide = vec![0f32; oh * w];
+    for (y, dst) in wide.chunks_exact_mut(w).enumerate() {
+        let src = &prob[y * ow..(y + 1) * ow];
+        for (d, &(x0, x1, ax)) in dst.iter_mut().zip(&tx) {
+            *d = src[x0] + (src[x1] - src[x0]) * ax;
         }
-        for (o, r) in out[y * w..(y + 1) * w].iter_mut().zip(&row) {
-            *o = (r.clamp(0.0, 1.0) * 255.0).round() as u8;
+    }
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        let (r0, r1) = (&wide[y0 * w..(y0 + 1) * w], &wide[y1 * w..(y1 + 1) * w]);
+        for ((o, a), b) in out[y * w..(y + 1) * w].iter_mut().zip(r0).zip(r1) {
+            *o = ((a + (b - a) * ay).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
         }
     }
 }
