@@ -3,8 +3,10 @@
 //! Each frame, [`super::render`] draws the RGB and depth images the robot's camera would take
 //! from its *true* pose (scaled to `render_width_px`), and the real perception pipeline runs on
 //! them: the shipped [`OnnxSegmenter`], the core's instance extraction, robust depth inside each
-//! instance's mask and deprojection ([`crate::perception::find_trunks`]). The camera-frame points
-//! are then mapped to `odom` with the robot's *estimated* pose, as the robot would do. Nothing
+//! instance's mask and deprojection ([`crate::perception::find_trunks`]). Trunks farther than
+//! `trunk_range_m` are dropped: at 256 px the trunks further along the row merge into blobs
+//! whose depth lands between the rows, and these would fill the trunk table. The camera-frame
+//! points are then mapped to `odom` with the robot's *estimated* pose, as the robot would do. Nothing
 //! of the truth reaches the navigator; the truth is only used afterwards, to say which object
 //! each detection was (for the map and the false-positive count on posts).
 
