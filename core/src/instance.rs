@@ -82,6 +82,28 @@ fn find(parent: &mut [u16; MAX_PROVISIONAL], mut x: u16) -> u16 {
     x
 }
 
+/// The reference pixel (column, row) of the pixels labelled `label` inside `bbox` of a label
+/// image `w` pixels wide: the mean column of the lowest fifth of the box, a tenth of its height
+/// above its lowest row (the box's middle column if that band holds none of them). Pixels off
+/// the buffer count as unlabelled.
+pub fn reference_pixel(labels: &[u8], w: usize, label: u8, bbox: PixelRect) -> (u32, u32) {
+    let h = bbox.y1.saturating_sub(bbox.y0) + 1;
+    let band0 = bbox.y1.saturating_sub(h / 5);
+    let (mut sum, mut cnt) = (0u64, 0u64);
+    for y in band0..=bbox.y1 {
+        for x in bbox.x0..=bbox.x1 {
+            if labels.get(y as usize * w + x as usize) == Some(&label) {
+                sum += u64::from(x);
+                cnt += 1;
+            }
+        }
+    }
+    let u = sum
+        .checked_div(cnt)
+        .map_or((bbox.x0 + bbox.x1) / 2, |m| m as u32);
+    (u, bbox.y1.saturating_sub(h / 10))
+}
+
 /// Splits `mask` (`width`·`height`, row-major; a pixel is trunk if its value is ≥ `threshold`)
 /// into instances of at least `min_area_px` pixels. `scratch` (u16) and `labels` (u8) are
 /// `width`·`height` buffers the caller owns; afterwards `labels` holds each pixel's instance
@@ -222,29 +244,17 @@ pub fn extract(
             continue;
         };
         let label = idx as u8 + 1;
-        let h = a.y1 - a.y0 + 1;
-        let band0 = a.y1 - h / 5;
-        let (mut sum, mut cnt) = (0u64, 0u64);
-        for y in band0..=a.y1 {
-            for x in a.x0..=a.x1 {
-                if labels.get(y as usize * w + x as usize) == Some(&label) {
-                    sum += u64::from(x);
-                    cnt += 1;
-                }
-            }
-        }
-        let u = sum.checked_div(cnt).map_or((a.x0 + a.x1) / 2, |m| m as u32);
-        let v = a.y1 - h / 10;
+        let bbox = PixelRect {
+            x0: a.x0,
+            y0: a.y0,
+            x1: a.x1,
+            y1: a.y1,
+        };
         let _ = out.items.push(Instance {
             label,
             area_px: *area,
-            bbox: PixelRect {
-                x0: a.x0,
-                y0: a.y0,
-                x1: a.x1,
-                y1: a.y1,
-            },
-            reference: (u, v),
+            bbox,
+            reference: reference_pixel(labels, w, label, bbox),
         });
     }
     Ok(out)

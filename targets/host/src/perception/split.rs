@@ -6,11 +6,10 @@
 //! them, finds the widest gap, and splits when the gap is at least [`SPLIT_GAP_M`] and each
 //! side holds at least [`MIN_SHARE`] of the pixels (and [`super::MIN_INSTANCE_PX`]); pixels
 //! without depth stay with neither part. Each part gets its own label image, bounding box and
-//! reference pixel by the core's rule ([`vinepilot_core::instance`]: the mean column of the
-//! lowest fifth, a tenth of the height above the lowest row).
+//! reference pixel by the core's rule ([`vinepilot_core::instance::reference_pixel`]).
 
 use vinepilot_core::depth::{DepthImage, PixelRect};
-use vinepilot_core::instance::Instance;
+use vinepilot_core::instance::{Instance, reference_pixel};
 
 /// Smallest depth gap between two trunks of one instance, metres (well below the 0.7–1.3 m
 /// spacing of vines, well above the depth noise across a trunk).
@@ -76,25 +75,14 @@ pub fn by_depth(i: &Instance, labels: &[u8], depth: &DepthImage<'_>) -> Option<[
                 }
             }
         }
-        let hgt = r.y1 - r.y0 + 1;
-        let band0 = r.y1 - hgt / 5;
-        let (mut sum, mut cnt) = (0u64, 0u64);
-        for y in band0..=r.y1 {
-            for x in r.x0..=r.x1 {
-                if l[y as usize * w + x as usize] == 1 {
-                    sum += u64::from(x);
-                    cnt += 1;
-                }
-            }
-        }
-        let u = sum.checked_div(cnt).map_or((r.x0 + r.x1) / 2, |m| m as u32);
+        let reference = reference_pixel(&l, w, 1, r);
         Part {
             labels: l,
             instance: Instance {
                 label: 1,
                 area_px: area,
                 bbox: r,
-                reference: (u, r.y1 - hgt / 10),
+                reference,
             },
         }
     };

@@ -42,6 +42,17 @@ pub struct Frame {
     pub seen: Vec<usize>,
 }
 
+impl Frame {
+    /// A frame with no detections; `depth_ok` says whether it had depth.
+    pub fn empty(depth_ok: bool) -> Self {
+        Self {
+            observations: Vec::new(),
+            depth_ok,
+            seen: Vec::new(),
+        }
+    }
+}
+
 /// A source of trunk observations for the simulator: the [`Oracle`] or the rendered-image
 /// detector ([`super::rendered::Rendered`]).
 pub trait Detector {
@@ -173,11 +184,7 @@ impl Detector for Oracle<'_> {
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
-        let mut f = Frame {
-            observations: Vec::new(),
-            depth_ok: !self.blind,
-            seen: Vec::new(),
-        };
+        let mut f = Frame::empty(!self.blind);
         if self.blind {
             return f;
         }

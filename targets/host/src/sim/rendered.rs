@@ -117,11 +117,7 @@ impl Detector for Rendered<'_> {
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
-        let mut f = Frame {
-            observations: Vec::new(),
-            depth_ok: !self.blind,
-            seen: Vec::new(),
-        };
+        let mut f = Frame::empty(!self.blind);
         if self.blind {
             return f;
         }
