@@ -35,7 +35,9 @@ use crate::time::Instant;
 use heapless::Vec;
 
 /// Identifier of a trunk, unique for the life of a table (never reused).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash,
+)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TrunkId(pub u32);
 
@@ -50,7 +52,7 @@ impl core::fmt::Display for TrunkId {
 }
 
 /// Why a trunk was skipped instead of visited.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum SkipReason {
     /// The goal was not reached in time, after all retries.

@@ -30,7 +30,7 @@ use crate::time::Duration;
 pub const COMMAND_CAPACITY: usize = 10;
 
 /// Which variant of an algorithm to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Method {
     /// As the paper writes it.
@@ -41,7 +41,7 @@ pub enum Method {
 
 /// The valid range of a depth sensor, metres. Depths outside it, NaN, infinite or zero are
 /// invalid (REP 118: 0 means "no return" in 16UC1 images).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct DepthRange {
     /// Nearest valid depth, metres (≥ 0). D435: about 0.2 m.
@@ -59,7 +59,7 @@ impl DepthRange {
 }
 
 /// Reliable depth (paper, Algorithm 2, and the robust mask median).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct DepthConfig {
     /// `Paper`: mean of valid depths in a growing square window (Algorithm 2). `Robust`: median
@@ -78,7 +78,7 @@ pub struct DepthConfig {
 }
 
 /// Clustering of observations into the trunk table (paper, Algorithm 1, eq. (1)).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ClusterConfig {
     /// `Paper`: every trunk whose square gate (±`gate_radius_m` in x and y) holds the
@@ -107,7 +107,7 @@ pub struct ClusterConfig {
 }
 
 /// Row estimation (paper, eq. (2) and Section III-A, Fig. 4).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct RowConfig {
     /// `Paper`: lines from the 2×2 determinant test and the shortest line that starts at the
@@ -137,7 +137,7 @@ pub struct RowConfig {
 }
 
 /// Waypoint generation and target ordering (paper, Section III-A).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct WaypointConfig {
     /// The paper's `d`: lateral offset of the goal from the trunk along the row normal, on the
@@ -156,7 +156,7 @@ pub struct WaypointConfig {
 
 /// The mission and its failsafes (paper, Section III-A, Fig. 3; DESIGN.md "Mission state
 /// machine"). Times are [`Duration`]s (integer microseconds).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct MissionConfig {
     /// No frame with valid depth for this long: stop and wait in `Degraded` (fog, camera loss).
@@ -216,7 +216,7 @@ impl MissionConfig {
 }
 
 /// All parameters of the navigation core.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Config {
     /// Reliable depth.

@@ -50,7 +50,7 @@ impl core::fmt::Display for GeometryError {
 }
 
 /// A point on the ground plane, metres.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Point2 {
     /// x, metres.
@@ -74,7 +74,7 @@ pub struct Point3 {
 /// A planar pose: position in metres and heading (yaw) in radians, counter-clockwise from +x.
 ///
 /// Used for the robot in [`Frame::Odom`] and for goal poses.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Pose2 {
     /// x, metres.

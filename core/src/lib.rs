@@ -33,6 +33,9 @@
 //! 6. [`mission`]: the mission state machine with its failsafes, behind one entry point,
 //!    [`Navigator::step`]`(now, event) -> &[Command]`.
 //!
+//! 7. [`wire`]: the link to the co-processor (postcard + COBS + CRC frames) and recorded
+//!    event logs with their replay, the loop host and firmware share.
+//!
 //! [`config`] holds every parameter, the capacities, and the `paper` / `robust` presets.
 //!
 //! ## Invariants
@@ -59,6 +62,7 @@ pub mod observation;
 pub mod row;
 pub mod time;
 pub mod waypoint;
+pub mod wire;
 
 pub use config::{Config, Method, TRUNK_CAPACITY};
 pub use geometry::{Point2, Point3, Pose2};

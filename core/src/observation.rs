@@ -14,7 +14,7 @@ use crate::geometry::{Frame, GeometryError, Point2, Point3, Pose2, Transform};
 use crate::time::Instant;
 
 /// One trunk detection in the odometry frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Observation {
     /// Trunk position on the ground plane of `odom`, metres.

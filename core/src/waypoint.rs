@@ -23,7 +23,7 @@ use crate::row::{Line, RowEstimate, Side};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
 /// A goal pose for the locomotion controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Goal {
     /// The trunk this goal serves (`None` for a walk ahead to look for more vines).

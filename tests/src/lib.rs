@@ -6,6 +6,9 @@
 //! the test configuration orders the timeouts search (10 s) < goal (20 s) < task (40 s) <
 //! sensor (100 s), so each one also passes the ones before it.
 
+pub mod fuzz;
+pub mod logs;
+
 use vinepilot_core::config::Config;
 use vinepilot_core::mission::{Command, Event, StateId};
 use vinepilot_core::{Duration, Instant, Navigator, Observation, Point2, Pose2};

@@ -11,7 +11,8 @@ Trains on the real `train` split plus synthetic vineyard scenes rendered by vine
 renderer (`vinepilot render-scenes`: posts, wires, drip pipe, canopy, cast shadows, fog, motion
 blur, exposure changes; made on first use with `cargo run`, seed 11, into `--synthetic`), picks
 the epoch with the best IoU on the real `valid` split, and reports the figures on `test` (never
-used for training or selection). Writes:
+used for training or selection). With `--fit-on train+valid` it trains the variant chosen that
+way again on `train` + `valid` and keeps the last epoch (the shipped model). Writes:
 
 - `trunk-seg.onnx`: input `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 4),
   output `trunk` [1, 1, H/s, W/s] with s = `--out-stride` (2 or 4): trunk probability;
@@ -140,9 +141,40 @@ def rescale(x, y, g):
     return F.pad(xs[None], pad, mode="replicate")[0], F.pad(ys[None], pad, mode="replicate")[0]
 
 
-def augment(x, y, g, scale=False):
+def rotate(x, y, g, max_deg=12.0):
+    """Random rotation of up to max_deg degrees (a leaning trunk, a tilted camera); the corners
+    are filled by edge replication."""
+    a = float((torch.rand(1, generator=g) * 2 - 1) * max_deg) * 3.14159265 / 180.0
+    c, s_ = torch.cos(torch.tensor(a)), torch.sin(torch.tensor(a))
+    theta = torch.tensor([[c, -s_, 0.0], [s_, c, 0.0]], dtype=torch.float32)[None]
+    grid = F.affine_grid(theta, [1, 1, *x.shape[-2:]], align_corners=False)
+    xr = F.grid_sample(x[None], grid, mode="bilinear", padding_mode="border", align_corners=False)[0]
+    yr = F.grid_sample(y[None], grid, mode="bilinear", padding_mode="border", align_corners=False)[0]
+    return xr, (yr > 0.5).float()
+
+
+def photometric(x, g):
+    """Saturation and hue-like channel mixing, blur or sharpening, and sensor noise."""
+    grey = x.mean(0, keepdim=True)
+    sat = 0.6 + 0.8 * torch.rand(1, generator=g)
+    x = grey + (x - grey) * sat
+    r = torch.rand(1, generator=g)
+    if r < 0.2:
+        k = torch.tensor([1.0, 2.0, 1.0])
+        k = (k[:, None] * k[None, :]) / 16.0
+        x = F.conv2d(F.pad(x[:, None], (1, 1, 1, 1), mode="replicate"), k[None, None])[:, 0]
+    if torch.rand(1, generator=g) < 0.3:
+        x = x + 0.03 * torch.randn(x.shape, generator=g)
+    return x.clamp(0, 1)
+
+
+def augment(x, y, g, scale=False, strong=False):
     if scale and torch.rand(1, generator=g) < 0.5:
         x, y = rescale(x, y, g)
+    if strong and torch.rand(1, generator=g) < 0.5:
+        x, y = rotate(x, y, g)
+    if strong:
+        x = photometric(x, g)
     if torch.rand(1, generator=g) < 0.5:
         x, y = x.flip(-1), y.flip(-1)
     b = 0.7 + 0.6 * torch.rand(1, generator=g)
@@ -179,12 +211,25 @@ def main():
     ap.add_argument("--synthetic", default="target/synthetic-scenes", help="folder of rendered scenes")
     ap.add_argument("--synthetic-count", type=int, default=800, help="rendered scenes to train on (0 = none)")
     ap.add_argument("--synthetic-share", type=float, default=0.5, help="share of each epoch's images that are synthetic")
+    ap.add_argument("--strong-aug", action="store_true",
+                    help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
+    ap.add_argument("--ema", type=float, default=0.0,
+                    help="keep an exponential moving average of the weights with this decay (e.g. 0.99) and "
+                         "evaluate and export it (0 = off)")
+    ap.add_argument("--fit-on", default="train", choices=["train", "train+valid"],
+                    help="real splits to train on. `train`: keep the epoch with the best valid IoU (use it to "
+                         "choose a variant). `train+valid`: the final refit of a variant chosen that way; no "
+                         "selection, the last epoch is kept, and the valid figures are no longer held out")
     a = ap.parse_args()
     seed_everything(a.seed)
     xtr, ytr = load_split(a.data, "train")
     xva, yva = load_split(a.data, "valid")
     xte, yte = load_split(a.data, "test")
     print(f"train {len(xtr)}, valid {len(xva)}, test {len(xte)} images")
+    refit = a.fit_on == "train+valid"
+    if refit:
+        xtr, ytr = torch.cat([xtr, xva]), torch.cat([ytr, yva])
+        print(f"final refit on train + valid: {len(xtr)} real images, last epoch kept")
     if a.synthetic_count > 0:
         render_scenes(a.synthetic, a.synthetic_count, 11)
         xsy, ysy = load_synthetic(a.synthetic, a.synthetic_count, np.random.default_rng(a.seed))
@@ -202,6 +247,7 @@ def main():
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, a.epochs)
     g = torch.Generator().manual_seed(a.seed)
     best, best_state, t0 = -1.0, None, time.time()
+    ema = {k: v.clone() for k, v in model.state_dict().items()} if a.ema > 0 else None
     pos = ytr.mean().item()
     n_syn = min(len(xsy), int(round(len(xtr) * a.synthetic_share / max(1e-9, 1 - a.synthetic_share))))
     xall, yall = torch.cat([xtr, xsy]), torch.cat([ytr, ysy])
@@ -213,7 +259,7 @@ def main():
         perm = order[torch.randperm(len(order), generator=g)]
         for i in range(0, len(perm), 16):
             idx = perm[i : i + 16]
-            bx, by = zip(*(augment(xall[j], yall[j], g, a.scale_aug) for j in idx))
+            bx, by = zip(*(augment(xall[j], yall[j], g, a.scale_aug, a.strong_aug) for j in idx))
             bx, by = torch.stack(bx), torch.stack(by)
             p = model(bx)
             t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
@@ -225,15 +271,29 @@ def main():
             opt.zero_grad()
             loss.backward()
             opt.step()
+            if ema is not None:
+                with torch.no_grad():
+                    for k, v in model.state_dict().items():
+                        if v.dtype.is_floating_point:
+                            ema[k].mul_(a.ema).add_(v, alpha=1 - a.ema)
+                        else:
+                            ema[k].copy_(v)
         sched.step()
+        if ema is not None:
+            live = {k: v.clone() for k, v in model.state_dict().items()}
+            model.load_state_dict(ema)
         m = metrics(model, xva, yva)
-        if m["iou"] > best:
+        if refit or m["iou"] > best:
             best, best_state = m["iou"], {k: v.clone() for k, v in model.state_dict().items()}
-        print(f"epoch {ep + 1:3d}  valid IoU {m['iou']:.3f}  ({time.time() - t0:.0f} s)")
+        if ema is not None:
+            model.load_state_dict(live)
+        seen = " (seen in training)" if refit else ""
+        print(f"epoch {ep + 1:3d}  valid IoU {m['iou']:.3f}{seen}  ({time.time() - t0:.0f} s)")
     model.load_state_dict(best_state)
     te = metrics(model, xte, yte)
     va = metrics(model, xva, yva)
-    print(f"best valid IoU {va['iou']:.3f}; test IoU {te['iou']:.3f} precision {te['precision']:.3f} recall {te['recall']:.3f}")
+    kept = "last epoch, valid seen in training" if refit else "best valid"
+    print(f"kept ({kept}): valid IoU {va['iou']:.3f}; test IoU {te['iou']:.3f} precision {te['precision']:.3f} recall {te['recall']:.3f}")
     os.makedirs(a.out, exist_ok=True)
     model.eval()
     onnx_path = os.path.join(a.out, "trunk-seg.onnx")
@@ -248,7 +308,8 @@ def main():
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
     out = {"params": params, "epochs": a.epochs, "seed": a.seed, "width": a.width, "out_stride": a.out_stride,
-           "skip": a.skip, "scale_aug": a.scale_aug, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
+           "skip": a.skip, "scale_aug": a.scale_aug, "strong_aug": a.strong_aug, "ema": a.ema, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
+           "fit_on": a.fit_on, "kept_epoch": "last" if refit else "best valid",
            "train_seconds": round(time.time() - t0, 1),
            "valid": va, "test": te, "onnx_bytes": os.path.getsize(onnx_path), "input": [1, 3, 128, 128]}
     json.dump(out, open(os.path.join(a.out, "trunk-seg.metrics.json"), "w"), indent=2)

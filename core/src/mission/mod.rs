@@ -42,7 +42,7 @@ use machine::{Ctx, Input, Mission};
 use statig::blocking::{IntoStateMachineExt, StateMachine};
 
 /// Counters of a navigator's life.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct NavigatorStats {
     /// Calls of [`Navigator::step`].

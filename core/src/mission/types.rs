@@ -45,7 +45,9 @@ pub enum Event<'a> {
 }
 
 /// Which state the mission is in (a flat name for reports, tables and tests).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord,
+)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum StateId {
     /// Waiting for `Start`.
@@ -99,7 +101,7 @@ impl StateId {
 }
 
 /// Why the mission did what it did (carried by [`Status`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Reason {
     /// A trunk was skipped.
@@ -124,7 +126,7 @@ pub enum Reason {
 }
 
 /// A mission report: the state, the visit counters, and the latest reason.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Status {
     /// The state entered.
@@ -140,7 +142,7 @@ pub struct Status {
 }
 
 /// An output of the mission, for the robot's drivers.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Command {
     /// Walk to this goal (replaces any previous goal).

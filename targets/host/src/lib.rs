@@ -3,7 +3,8 @@
 //! vinepilot on the companion computer: the simulator that walks a simulated vineyard with the
 //! real navigation core ([`sim`]), its scenario files ([`scenario`]), the runner that runs
 //! trials in parallel and writes the outputs ([`run`]), `report.json` ([`report`]) and
-//! `map.svg` ([`map`]), perception on real RGB-D frames ([`perception`]), and the `demo`
+//! `map.svg` ([`map`]), perception on real RGB-D frames ([`perception`]), recorded event logs and their replay
+//! ([`vplog`]), and the `demo`
 //! ([`demo`]). The binary `vinepilot` is the command line
 //! over these.
 
@@ -14,3 +15,4 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod vplog;

@@ -89,6 +89,19 @@ enum Command {
         #[arg(long, default_value_t = 0.25, value_parser = share)]
         fog_share: f64,
     },
+    /// Replay an event log (`.vplog`, from `sim --record`) through the navigator, as the
+    /// firmware does, and write the command stream it produces.
+    Replay {
+        /// The event log.
+        log: PathBuf,
+        /// Where to write the command stream (framed `Downlink` messages).
+        #[arg(long, value_name = "CMDS")]
+        out: PathBuf,
+        /// Also compare the stream with this one (e.g. the firmware's) and fail, naming the
+        /// first differing frame, unless they are byte-identical.
+        #[arg(long, value_name = "CMDS")]
+        compare: Option<PathBuf>,
+    },
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
     Scenarios {
@@ -198,6 +211,10 @@ struct SimArgs {
     /// scenario, profile and seed).
     #[arg(long)]
     no_timing: bool,
+    /// Also record what the navigator was fed in the run's first trial as an event log
+    /// (`.vplog`), for `vinepilot replay` and the firmware.
+    #[arg(long, value_name = "FILE", conflicts_with = "compare")]
+    record: Option<PathBuf>,
 }
 
 /// The flags of `vinepilot detect`.
@@ -420,6 +437,7 @@ fn sim_command(args: &SimArgs) -> ExitCode {
         out,
         threads,
         no_timing,
+        record,
     } = args;
     let (trials, seed, profile, compare, threads, no_timing) =
         (*trials, *seed, *profile, *compare, *threads, *no_timing);
@@ -464,6 +482,15 @@ fn sim_command(args: &SimArgs) -> ExitCode {
             return ExitCode::FAILURE;
         }
         reports.push((report, dir));
+        if let Some(path) = record {
+            match vinepilot::vplog::record_first_trial(&spec, path) {
+                Ok(msg) => println!("{msg}"),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+        }
     }
     let refs: Vec<&report::Report> = reports.iter().map(|(r, _)| r).collect();
     print!("{}", run::summary(&refs));
@@ -482,6 +509,18 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(args) => sim_command(&args),
+        Command::Replay { log, out, compare } => {
+            match vinepilot::vplog::replay_file(&log, &out, compare.as_deref()) {
+                Ok(msg) => {
+                    println!("{msg}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Detect(args) => detect_command(&args),
         Command::Segment(args) => segment_command(&args),
         Command::SegEval { dataset, model } => {

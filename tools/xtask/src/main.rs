@@ -4,20 +4,30 @@
 //! - `cargo xtask ci`: everything CI checks, in order: format, clippy `-D warnings` on all
 //!   targets, rustdoc `-D warnings` of the no_std crates, the workspace tests, the
 //!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
-//!   defmt build), and runs of `vinepilot demo` and `vinepilot sim` (2 trials of the default
-//!   scenario, into `target/xtask-sim/`). Every step runs even if an earlier one failed;
-//!   the summary lists each with its time, and the exit code is 1 if any failed.
+//!   defmt build and of the firmware image), `cargo xtask qemu`, `cargo xtask size`, and runs
+//!   of `vinepilot demo` and `vinepilot sim` (2 trials of the default scenario, into
+//!   `target/xtask-sim/`) with the binary the test step built. Every step runs even if an
+//!   earlier one failed; the summary lists each with its time, and the exit code is 1 if any
+//!   failed.
+//! - `cargo xtask qemu`: the firmware image under QEMU against the host, byte for byte
+//!   ([`firmware`]).
+//! - `cargo xtask size`: the image's flash and static RAM, and `size_of::<Navigator>()`.
+//! - `cargo xtask fuzz --seconds N`: the cargo-fuzz targets (nightly), N seconds each
+//!   ([`fuzz`]).
 //! - `cargo xtask bench`: the criterion benchmarks (numbers go to `docs/performance.md`).
 
+mod firmware;
+mod fuzz;
+
+use firmware::THUMB;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, ExitCode, Stdio};
 use std::time::Instant;
 
-/// The firmware target the no_std crates must build for.
-const THUMB: &str = "thumbv7em-none-eabihf";
-
 struct Step {
     name: &'static str,
+    /// The program to run: cargo, unless set.
+    program: Option<&'static str>,
     args: Vec<String>,
     env: Vec<(&'static str, &'static str)>,
     hint: &'static str,
@@ -26,9 +36,20 @@ struct Step {
 fn step(name: &'static str, args: &[&'static str]) -> Step {
     Step {
         name,
+        program: None,
         args: args.iter().map(|a| a.to_string()).collect(),
         env: Vec::new(),
         hint: "",
+    }
+}
+
+/// A run of the host binary the test step built (`cargo run` would resolve features apart from
+/// `cargo test --workspace` and build tract a second time).
+fn host_step(name: &'static str, args: &[&'static str]) -> Step {
+    Step {
+        program: Some("target/debug/vinepilot"),
+        hint: "the test step builds target/debug/vinepilot",
+        ..step(name, args)
     }
 }
 
@@ -94,33 +115,29 @@ fn ci_steps() -> Vec<Step> {
             true,
             &["--", "-D", "warnings"],
         ),
-        step(
-            "demo",
-            &[
-                "run",
-                "--locked",
-                "--quiet",
-                "-p",
-                "vinepilot",
-                "--",
-                "demo",
-            ],
-        ),
-        step(
+        Step {
+            hint: "is the target installed? run `rustup target add thumbv7em-none-eabihf`",
+            ..step(
+                "clippy firmware",
+                &[
+                    "clippy",
+                    "--locked",
+                    "-p",
+                    "vinepilot-firmware",
+                    "--target",
+                    THUMB,
+                    "--",
+                    "-D",
+                    "warnings",
+                ],
+            )
+        },
+        step("qemu", &["xtask", "qemu"]),
+        step("size", &["xtask", "size"]),
+        host_step("demo", &["demo"]),
+        host_step(
             "sim",
-            &[
-                "run",
-                "--locked",
-                "--quiet",
-                "-p",
-                "vinepilot",
-                "--",
-                "sim",
-                "--trials",
-                "2",
-                "--out",
-                "target/xtask-sim",
-            ],
+            &["sim", "--trials", "2", "--out", "target/xtask-sim"],
         ),
     ]
 }
@@ -155,9 +172,16 @@ impl Counts {
 
 /// Runs one step, echoing its output; returns success and the test counts it printed.
 fn run(s: &Step) -> (bool, Counts) {
-    println!("\n==> cargo {}", s.args.join(" "));
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut cmd = Command::new(cargo);
+    let program = match s.program {
+        Some(p) => p.to_string(),
+        None => std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()),
+    };
+    println!(
+        "\n==> {} {}",
+        s.program.unwrap_or("cargo"),
+        s.args.join(" ")
+    );
+    let mut cmd = Command::new(program);
     cmd.args(&s.args).stdout(Stdio::piped());
     for (k, v) in &s.env {
         cmd.env(k, v);
@@ -182,7 +206,10 @@ fn run(s: &Step) -> (bool, Counts) {
             false
         }
         Err(e) => {
-            eprintln!("xtask: could not start cargo for `{}`: {e}", s.name);
+            eprintln!("xtask: could not start `{}`: {e}", s.name);
+            if !s.hint.is_empty() {
+                eprintln!("xtask: hint: {}", s.hint);
+            }
             false
         }
     };
@@ -281,7 +308,10 @@ fn usage() -> ExitCode {
     eprintln!(
         "usage: cargo xtask <command>\n\n\
          commands:\n  \
-         ci      format, clippy, rustdoc, tests, thumbv7em builds (with and without defmt), demo, sim\n  \
+         ci      format, clippy, rustdoc, tests, thumbv7em builds (with and without defmt), qemu, size, demo, sim\n  \
+         qemu    the firmware image under QEMU on every scenario's log, compared byte for byte with the host\n  \
+         size    flash and static RAM of the firmware image (budgets 96 KiB / 16 KiB), size_of::<Navigator>()\n  \
+         fuzz    cargo-fuzz targets on nightly: `cargo xtask fuzz [--seconds N] [TARGET...]` (default 60 s each)\n  \
          bench   criterion benchmarks of the core (extra arguments go to criterion)\n  \
          help    this text"
     );
@@ -292,6 +322,9 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("ci") => ci(),
+        Some("qemu") => firmware::qemu_command(),
+        Some("size") => firmware::size_command(),
+        Some("fuzz") => fuzz::fuzz_command(&args[1..]),
         Some("bench") => {
             let mut s = step(
                 "bench",

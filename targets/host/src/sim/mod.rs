@@ -19,6 +19,7 @@ pub mod scenes;
 pub mod world;
 
 use crate::scenario::{DetectorKind, FaultKind, Scenario};
+use crate::vplog::Recorder;
 use detector::{Detector, Oracle};
 use robot::Profile;
 use vinepilot_core::cluster::{SkipReason, TrunkId, Visit};
@@ -306,13 +307,55 @@ fn odom_to_world(p: (f64, f64), truth: (f64, f64, f64), odom: (f64, f64, f64)) -
     (truth.0 + c * dx - s * dy, truth.1 + s * dx + c * dy)
 }
 
+/// The navigator as the trial drives it: every event is also handed to the recorder, if any.
+struct Fed<'r> {
+    nav: Navigator,
+    rec: Option<&'r mut Recorder>,
+}
+
+impl Fed<'_> {
+    fn step(&mut self, now: Instant, event: &Event<'_>) -> &[Command] {
+        let Self { nav, rec } = self;
+        let rec = rec.as_deref_mut();
+        match rec {
+            None => nav.step(now, event),
+            Some(r) => {
+                r.event(now, event);
+                let cmds = nav.step(now, event);
+                r.commands(cmds);
+                cmds
+            }
+        }
+    }
+}
+
+impl std::ops::Deref for Fed<'_> {
+    type Target = Navigator;
+    fn deref(&self) -> &Navigator {
+        &self.nav
+    }
+}
+
 /// Runs one trial of `scenario` with `cfg` (the profile's offset `d` already applied) and `seed`.
 pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
+    run_trial_recorded(scenario, cfg, seed, None)
+}
+
+/// [`run_trial`], also recording every event the navigator is fed into `rec` (a `.vplog`).
+pub fn run_trial_recorded(
+    scenario: &Scenario,
+    cfg: &Config,
+    seed: u64,
+    rec: Option<&mut Recorder>,
+) -> Trial {
     let mut rng = Rng::new(seed);
     let truth = Truth::build(&scenario.world, &mut rng.fork());
     let profile = Profile::of(scenario.robot);
-    let mut nav =
-        Navigator::new(*cfg).expect("the simulator's configuration is validated before trials run");
+    let mut nav = Fed {
+        nav: Navigator::new(*cfg)
+            .expect("the simulator's configuration is validated before trials run"),
+        rec,
+    };
     let mut walker = Walker::new(truth.aisles[0].start, profile, &mut rng);
     let mut tool = Tool {
         running: None,
