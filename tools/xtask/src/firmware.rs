@@ -42,9 +42,8 @@ fn ok(cmd: &mut Command, what: &str) -> Result<std::process::Output, String> {
     Ok(out)
 }
 
-/// Builds the image and the host binary.
-fn build() -> Result<(), String> {
-    println!("building the image ({THUMB}, profile firmware) and the host binary");
+/// Builds the image (profile `firmware`, defmt at `info`), the one `qemu` and `size` use.
+fn build_image() -> Result<(), String> {
     let mut c = cargo();
     c.args([
         "build",
@@ -60,6 +59,13 @@ fn build() -> Result<(), String> {
         &mut c,
         "building the firmware (is the target installed? `rustup target add thumbv7em-none-eabihf`)",
     )?;
+    Ok(())
+}
+
+/// Builds the image and the host binary.
+fn build() -> Result<(), String> {
+    println!("building the image ({THUMB}, profile firmware) and the host binary");
+    build_image()?;
     // The same build as the test step's (`cargo test --workspace`), so CI builds it once.
     let mut c = cargo();
     c.args(["test", "--workspace", "--locked", "--no-run"]);
@@ -67,7 +73,8 @@ fn build() -> Result<(), String> {
     Ok(())
 }
 
-/// Runs `image` on `log` under QEMU; returns (exit success, command stream path, output).
+/// Runs the image on `log` under QEMU, writing the command stream to `out`; returns whether
+/// it exited 0 and its text output.
 fn qemu(log: &Path, out: &Path) -> Result<(bool, String), String> {
     let _ = std::fs::remove_file(out);
     let cfg = format!(
@@ -312,19 +319,7 @@ fn llvm_size() -> Result<PathBuf, String> {
 /// `cargo xtask size`.
 pub fn size_command() -> ExitCode {
     let run = || -> Result<bool, String> {
-        let mut c = cargo();
-        c.args([
-            "build",
-            "--locked",
-            "-p",
-            "vinepilot-firmware",
-            "--target",
-            THUMB,
-            "--profile",
-            "firmware",
-        ])
-        .env("DEFMT_LOG", "info");
-        ok(&mut c, "building the firmware")?;
+        build_image()?;
         let o = ok(Command::new(llvm_size()?).args(["-A", IMAGE]), "llvm-size")?;
         let text = String::from_utf8_lossy(&o.stdout);
         let sec = |name: &str| -> u64 {
