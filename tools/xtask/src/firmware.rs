@@ -13,10 +13,20 @@ use std::time::Duration;
 
 /// The firmware target.
 pub const THUMB: &str = "thumbv7em-none-eabihf";
+/// Cargo's target directory (`CARGO_TARGET_DIR`, or `target`).
+pub fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| PathBuf::from("target"), PathBuf::from)
+}
+
 /// Where the image is.
-const IMAGE: &str = "target/thumbv7em-none-eabihf/firmware/vinepilot-firmware";
+fn image() -> PathBuf {
+    target_dir().join("thumbv7em-none-eabihf/firmware/vinepilot-firmware")
+}
+
 /// The host binary the test step builds.
-const HOST: &str = "target/debug/vinepilot";
+pub fn host_binary() -> PathBuf {
+    target_dir().join("debug/vinepilot")
+}
 /// QEMU gets this long per log before it is killed.
 const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
 /// Budgets of `cargo xtask size`, bytes.
@@ -85,7 +95,8 @@ fn qemu(log: &Path, out: &Path) -> Result<(bool, String), String> {
     let mut child = Command::new("qemu-system-arm")
         .args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic"])
         .args(["-monitor", "none", "-serial", "none"])
-        .args(["-semihosting-config", &cfg, "-kernel", IMAGE])
+        .args(["-semihosting-config", &cfg, "-kernel"])
+        .arg(image())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -123,7 +134,10 @@ fn message_line(text: &str) -> Option<&str> {
 }
 
 fn scenarios() -> Result<Vec<String>, String> {
-    let o = ok(Command::new(HOST).arg("scenarios"), "listing the scenarios")?;
+    let o = ok(
+        Command::new(host_binary()).arg("scenarios"),
+        "listing the scenarios",
+    )?;
     Ok(String::from_utf8_lossy(&o.stdout)
         .lines()
         .filter_map(|l| l.split_whitespace().next())
@@ -142,7 +156,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
         dir.join(format!("{name}.host.cmds")),
         dir.join(format!("{name}.fw.cmds")),
     );
-    let mut c = Command::new(HOST);
+    let mut c = Command::new(host_binary());
     c.args([
         "sim",
         "--scenario",
@@ -157,7 +171,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
     .arg(dir.join(name));
     ok(&mut c, &format!("recording {name}"))?;
     ok(
-        Command::new(HOST)
+        Command::new(host_binary())
             .arg("replay")
             .arg(&log)
             .arg("--out")
@@ -184,7 +198,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
         return Ok(None);
     }
     // The host binary decodes both streams and names the first differing frame.
-    let o = Command::new(HOST)
+    let o = Command::new(host_binary())
         .arg("replay")
         .arg(&log)
         .arg("--out")
@@ -217,7 +231,7 @@ fn check_corrupt(dir: &Path) -> Result<u32, String> {
         .collect();
     files.sort();
     for log in &files {
-        let host = Command::new(HOST)
+        let host = Command::new(host_binary())
             .arg("replay")
             .arg(log)
             .arg("--out")
@@ -257,7 +271,7 @@ fn check_corrupt(dir: &Path) -> Result<u32, String> {
 pub fn qemu_command() -> ExitCode {
     let run = || -> Result<bool, String> {
         build()?;
-        let dir = PathBuf::from("target/qemu");
+        let dir = target_dir().join("qemu");
         std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
         let names = scenarios()?;
         println!(
@@ -320,7 +334,10 @@ fn llvm_size() -> Result<PathBuf, String> {
 pub fn size_command() -> ExitCode {
     let run = || -> Result<bool, String> {
         build_image()?;
-        let o = ok(Command::new(llvm_size()?).args(["-A", IMAGE]), "llvm-size")?;
+        let o = ok(
+            Command::new(llvm_size()?).arg("-A").arg(image()),
+            "llvm-size",
+        )?;
         let text = String::from_utf8_lossy(&o.stdout);
         let sec = |name: &str| -> u64 {
             text.lines()
@@ -349,7 +366,10 @@ pub fn size_command() -> ExitCode {
             .filter(|l| l.starts_with("size_of"))
             .map(str::to_string)
             .collect();
-        println!("image {IMAGE} (profile firmware: opt-level s, fat LTO)");
+        println!(
+            "image {} (profile firmware: opt-level s, fat LTO)",
+            image().display()
+        );
         println!(
             "  flash       {flash:>7} bytes ({:.1} KiB; budget {} KiB): .vector_table + .text + .rodata + .data",
             flash as f64 / 1024.0,

@@ -27,7 +27,7 @@ use std::time::Instant;
 struct Step {
     name: &'static str,
     /// The program to run: cargo, unless set.
-    program: Option<&'static str>,
+    program: Option<std::path::PathBuf>,
     args: Vec<String>,
     env: Vec<(&'static str, &'static str)>,
     hint: &'static str,
@@ -47,7 +47,7 @@ fn step(name: &'static str, args: &[&'static str]) -> Step {
 /// `cargo test --workspace` and build tract a second time).
 fn host_step(name: &'static str, args: &[&'static str]) -> Step {
     Step {
-        program: Some("target/debug/vinepilot"),
+        program: Some(firmware::host_binary()),
         hint: "the test step builds target/debug/vinepilot",
         ..step(name, args)
     }
@@ -172,15 +172,15 @@ impl Counts {
 
 /// Runs one step, echoing its output; returns success and the test counts it printed.
 fn run(s: &Step) -> (bool, Counts) {
-    let program = match s.program {
-        Some(p) => p.to_string(),
-        None => std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()),
+    let program: std::ffi::OsString = match &s.program {
+        Some(p) => p.clone().into(),
+        None => std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()),
     };
-    println!(
-        "\n==> {} {}",
-        s.program.unwrap_or("cargo"),
-        s.args.join(" ")
-    );
+    let shown = s
+        .program
+        .as_ref()
+        .map_or("cargo".into(), |p| p.display().to_string());
+    println!("\n==> {shown} {}", s.args.join(" "));
     let mut cmd = Command::new(program);
     cmd.args(&s.args).stdout(Stdio::piped());
     for (k, v) in &s.env {
