@@ -7,6 +7,8 @@ One command, reproducible (fixed seeds, deterministic CPU kernels):
     python3 tools/train/train.py --data ../shared/datasets/vine-trunk-thumbnails \
         --out targets/host/models
 
+(the shipped model's exact options are in `targets/host/models/README.md`, the model card).
+
 Trains on the real `train` split plus synthetic vineyard scenes rendered by vinepilot's own
 renderer (`vinepilot render-scenes`: posts, wires, drip pipe, canopy, cast shadows, fog, motion
 blur, exposure changes; made on first use with `cargo run`, seed 11, into `--synthetic`), picks
@@ -29,12 +31,12 @@ import torch.nn.functional as F
 from PIL import Image
 
 
-def seed_everything(seed):
+def seed_everything(seed, threads=2):
     random.seed(seed)
     np.random.seed(seed)
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
-    torch.set_num_threads(2)
+    torch.set_num_threads(threads)
 
 
 def load_split(root, split):
@@ -168,6 +170,25 @@ def photometric(x, g):
     return x.clamp(0, 1)
 
 
+def copy_paste(x, y, xs, ys, g):
+    """Copy-paste augmentation (Ghiasi et al., CVPR 2021): the trunk pixels of another real
+    training image, flipped at random and moved by up to half the width and a quarter of the
+    height, are pasted over this image; the masks are joined."""
+    j = int(torch.randint(0, len(xs), (1,), generator=g))
+    sx, sy = xs[j], ys[j]
+    if torch.rand(1, generator=g) < 0.5:
+        sx, sy = sx.flip(-1), sy.flip(-1)
+    h, w = x.shape[-2:]
+    dx = int(torch.randint(-(w // 2), w // 2 + 1, (1,), generator=g))
+    dy = int(torch.randint(-(h // 4), h // 4 + 1, (1,), generator=g))
+    mx, my = torch.zeros_like(y), torch.zeros_like(x)
+    ys0, yd0, n_h = max(0, -dy), max(0, dy), h - abs(dy)
+    xs0, xd0, n_w = max(0, -dx), max(0, dx), w - abs(dx)
+    mx[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sy[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
+    my[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sx[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
+    return x * (1 - mx) + my * mx, torch.maximum(y, mx)
+
+
 def augment(x, y, g, scale=False, strong=False):
     if scale and torch.rand(1, generator=g) < 0.5:
         x, y = rescale(x, y, g)
@@ -184,6 +205,24 @@ def augment(x, y, g, scale=False, strong=False):
         a = 0.5 * torch.rand(1, generator=g)
         x = x * (1 - a) + a * 0.8
     return x, y
+
+
+def lovasz_loss(p, t):
+    """The Lovasz extension of the trunk class's Jaccard loss on probabilities (Berman et al.,
+    CVPR 2018), averaged over the images of the batch: a direct surrogate of the IoU that
+    `seg-eval` reports."""
+    losses = []
+    for pi, ti in zip(p.flatten(1), t.flatten(1)):
+        err = (ti - pi).abs()
+        err_sorted, order = torch.sort(err, descending=True)
+        gt = ti[order]
+        gts = gt.sum()
+        inter = gts - gt.cumsum(0)
+        union = gts + (1 - gt).cumsum(0)
+        jac = 1 - inter / union
+        grad = torch.cat([jac[:1], jac[1:] - jac[:-1]])
+        losses.append(torch.dot(err_sorted, grad))
+    return torch.stack(losses).mean()
 
 
 def metrics(model, xs, ys):
@@ -220,8 +259,24 @@ def main():
                     help="real splits to train on. `train`: keep the epoch with the best valid IoU (use it to "
                          "choose a variant). `train+valid`: the final refit of a variant chosen that way; no "
                          "selection, the last epoch is kept, and the valid figures are no longer held out")
+    ap.add_argument("--loss-res", default="output", choices=["output", "full"],
+                    help="where the loss is taken: `output` = at the network's resolution against the "
+                         "mask averaged down to it; `full` = on the probabilities scaled back bilinearly to "
+                         "the image (what seg-eval thresholds) against the full-resolution mask")
+    ap.add_argument("--copy-paste", type=float, default=0.0,
+                    help="share of training images (0..1) that get the trunks of another real training "
+                         "image pasted in (copy-paste augmentation; 0 = off)")
+    ap.add_argument("--lovasz", action="store_true",
+                    help="BCE + Lovasz IoU loss instead of BCE + Dice")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="CPU threads for PyTorch (the shipped model was trained with 1, see the model "
+                         "card; another count may change the last bits of the result)")
     a = ap.parse_args()
-    seed_everything(a.seed)
+    if not 0.0 <= a.copy_paste <= 1.0:
+        ap.error(f"--copy-paste is a share of the images, 0..1 (got {a.copy_paste})")
+    if a.threads < 1:
+        ap.error(f"--threads must be at least 1 (got {a.threads})")
+    seed_everything(a.seed, a.threads)
     xtr, ytr = load_split(a.data, "train")
     xva, yva = load_split(a.data, "valid")
     xte, yte = load_split(a.data, "test")
@@ -259,15 +314,25 @@ def main():
         perm = order[torch.randperm(len(order), generator=g)]
         for i in range(0, len(perm), 16):
             idx = perm[i : i + 16]
-            bx, by = zip(*(augment(xall[j], yall[j], g, a.scale_aug, a.strong_aug) for j in idx))
+            pairs = ((xall[j], yall[j]) for j in idx)
+            if a.copy_paste > 0:
+                pairs = [copy_paste(x, y, xtr, ytr, g) if torch.rand(1, generator=g) < a.copy_paste else (x, y)
+                         for x, y in pairs]
+            bx, by = zip(*(augment(x, y, g, a.scale_aug, a.strong_aug) for x, y in pairs))
             bx, by = torch.stack(bx), torch.stack(by)
             p = model(bx)
-            t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
+            if a.loss_res == "full":
+                # The loss on what seg-eval and the detector threshold: the probabilities scaled
+                # back bilinearly to the image, against the full-resolution mask.
+                p = F.interpolate(p, size=by.shape[-2:], mode="bilinear", align_corners=False)
+                t = by
+            else:
+                t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
             w = torch.where(t > 0.5, (1 - pos) / pos, 1.0) ** 0.5
             bce = F.binary_cross_entropy(p, t, weight=w)
             inter = (p * t).sum()
             dice = 1 - (2 * inter + 1) / (p.sum() + t.sum() + 1)
-            loss = bce + dice
+            loss = bce + (lovasz_loss(p, t) if a.lovasz else dice)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -308,7 +373,7 @@ def main():
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
     out = {"params": params, "epochs": a.epochs, "seed": a.seed, "width": a.width, "out_stride": a.out_stride,
-           "skip": a.skip, "scale_aug": a.scale_aug, "strong_aug": a.strong_aug, "ema": a.ema, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
+           "skip": a.skip, "scale_aug": a.scale_aug, "strong_aug": a.strong_aug, "ema": a.ema, "loss_res": a.loss_res, "lovasz": a.lovasz, "copy_paste": a.copy_paste, "synthetic_scenes": a.synthetic_count, "synthetic_crops_per_epoch": n_syn,
            "fit_on": a.fit_on, "kept_epoch": "last" if refit else "best valid",
            "train_seconds": round(time.time() - t0, 1),
            "valid": va, "test": te, "onnx_bytes": os.path.getsize(onnx_path), "input": [1, 3, 128, 128]}
