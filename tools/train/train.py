@@ -181,12 +181,13 @@ def copy_paste(x, y, xs, ys, g):
     h, w = x.shape[-2:]
     dx = int(torch.randint(-(w // 2), w // 2 + 1, (1,), generator=g))
     dy = int(torch.randint(-(h // 4), h // 4 + 1, (1,), generator=g))
-    mx, my = torch.zeros_like(y), torch.zeros_like(x)
+    # The donor's image and mask moved by (dx, dy); what moves out of the frame is dropped.
+    paste_img, paste_mask = torch.zeros_like(x), torch.zeros_like(y)
     ys0, yd0, n_h = max(0, -dy), max(0, dy), h - abs(dy)
     xs0, xd0, n_w = max(0, -dx), max(0, dx), w - abs(dx)
-    mx[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sy[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
-    my[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sx[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
-    return x * (1 - mx) + my * mx, torch.maximum(y, mx)
+    paste_mask[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sy[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
+    paste_img[:, yd0:yd0 + n_h, xd0:xd0 + n_w] = sx[:, ys0:ys0 + n_h, xs0:xs0 + n_w]
+    return x * (1 - paste_mask) + paste_img * paste_mask, torch.maximum(y, paste_mask)
 
 
 def augment(x, y, g, scale=False, strong=False):
@@ -330,9 +331,11 @@ def main():
                 t = F.avg_pool2d(by, a.out_stride)  # the target at the output's resolution
             w = torch.where(t > 0.5, (1 - pos) / pos, 1.0) ** 0.5
             bce = F.binary_cross_entropy(p, t, weight=w)
-            inter = (p * t).sum()
-            dice = 1 - (2 * inter + 1) / (p.sum() + t.sum() + 1)
-            loss = bce + (lovasz_loss(p, t) if a.lovasz else dice)
+            if a.lovasz:
+                loss = bce + lovasz_loss(p, t)
+            else:
+                dice = 1 - (2 * (p * t).sum() + 1) / (p.sum() + t.sum() + 1)
+                loss = bce + dice
             opt.zero_grad()
             loss.backward()
             opt.step()
