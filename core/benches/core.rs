@@ -1,15 +1,17 @@
 //! Criterion benchmarks of the core's hot paths (issue 2): one observation into a table of 64
 //! trunks, Algorithm 2 on a 640x480 depth image with a 30 % hole, row estimation over 64
-//! trunks, and (issue 3) one mission step with a frame of 8 observations. Results are recorded
-//! in `docs/performance.md`.
+//! trunks, and (issue 3, with issue 12's retirement and landmark correction) one mission step
+//! with a frame of 8 observations mid-row, and the landmark correction's offset search after a
+//! slip. Results are recorded in `docs/performance.md`.
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use vinepilot_core::cluster::TrunkTable;
 use vinepilot_core::config::Config;
+use vinepilot_core::correction::Outcome;
 use vinepilot_core::depth::{DepthImage, Mask, PixelRect, mask_median, window_mean};
-use vinepilot_core::mission::{Event, StateId};
+use vinepilot_core::mission::{Command, Event, StateId};
 use vinepilot_core::{Instant, Navigator, Observation, Pose2, TRUNK_CAPACITY, row};
 
 /// Two sides of a row (y = +1.0 and y = -1.5), 32 vines each, 0.8 m apart: 64 trunks.
@@ -113,42 +115,124 @@ fn rows(c: &mut Criterion) {
     g.finish();
 }
 
-/// One `Navigator::step` with a frame of 8 observations, mid-row while approaching a trunk:
-/// 8 associations into a table of 32 confirmed trunks, the local row refit, the machine's
+/// What a camera sees from `x` along a two-sided row (y = +1.25 m and −1.25 m, 0.8 m apart):
+/// the trunks 1.0–4.2 m ahead, four a side, with a millimetre of alternating noise.
+fn frame_at(x: f32, t: Instant) -> Vec<Observation> {
+    let mut v = Vec::new();
+    for side in [1.25f32, -1.25] {
+        for i in 0..200 {
+            let tx = 0.8 * i as f32;
+            if (1.0..4.2).contains(&(tx - x)) {
+                let e = if i % 2 == 0 { 0.001 } else { -0.001 };
+                v.push(Observation::new(tx + e, side - e, t, 0.9));
+            }
+        }
+    }
+    v
+}
+
+/// A navigator walked 40 m down a long two-sided row at 0.5 m/s with a 5 Hz camera: it
+/// visits each vine (goal reached and task done as the robot passes it), the trunks behind
+/// it retire, and the landmark correction tracks every frame. Returns it mid-row, approaching,
+/// with the robot's `x` and the time.
+fn walked_navigator() -> (Navigator, f32, Instant) {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    let mut t = Instant::from_secs(1);
+    let mut x = -1.0f32;
+    nav.step(t, &Event::Pose(Pose2::new(x, 0.35, 0.0)));
+    nav.step(t, &Event::Start);
+    let mut goal_x: Option<f32> = None;
+    let mut working = false;
+    for _ in 0..400 {
+        t = t + vinepilot_core::Duration::from_millis(200);
+        if !working {
+            x += 0.1;
+        }
+        let mut cmds: Vec<Command> = nav.step(t, &Event::Pose(Pose2::new(x, 0.35, 0.0))).to_vec();
+        let batch = frame_at(x, t);
+        cmds.extend_from_slice(nav.step(
+            t,
+            &Event::Observations {
+                batch: &batch,
+                depth_ok: true,
+            },
+        ));
+        if working {
+            working = false;
+            cmds.extend_from_slice(nav.step(t, &Event::TaskDone));
+        } else if goal_x.is_some_and(|g| x >= g) {
+            goal_x = None;
+            working = true;
+            cmds.extend_from_slice(nav.step(t, &Event::GoalReached));
+        }
+        for c in cmds {
+            if let Command::GoTo(g) = c {
+                goal_x = Some(g.pose.x);
+            }
+        }
+        if x > 40.0 && nav.state() == StateId::Approaching {
+            break;
+        }
+    }
+    assert_eq!(nav.state(), StateId::Approaching);
+    assert!(nav.table().retired().stats().retired > 40, "trunks retired");
+    assert!(
+        nav.correction().stats().tracked > 100,
+        "the correction tracked"
+    );
+    (nav, x, t)
+}
+
+/// One `Navigator::step` with a frame of 8 observations, mid-row in a long row while
+/// approaching a trunk: the landmark correction (8 associations, the trimmed fit), the settling
+/// and retirement pass over the table (about 30 trunks: 6 m behind the robot to the camera's
+/// range ahead, both sides), 8 associations into the table, the local row refit, the machine's
 /// retarget check and the failsafe arbiter.
 fn mission(c: &mut Criterion) {
-    let mut nav = Navigator::new(Config::robust()).unwrap();
-    let start = Instant::from_secs(1);
-    nav.step(start, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
-    nav.step(start, &Event::Start);
-    // The search looks for `search_dwell` before it decides; the deciding frame comes after.
-    let t = start + Config::robust().mission.search_dwell;
-    let row: Vec<Observation> = (0..3)
-        .flat_map(|_| {
-            (0..32).map(|i| Observation::new(0.8 * i as f32, 1.0, Instant::from_secs(1), 0.9))
-        })
-        .collect();
-    nav.step(
-        t,
-        &Event::Observations {
-            batch: &row,
-            depth_ok: true,
-        },
+    let (mut nav, x, t) = walked_navigator();
+    let batch = frame_at(x, t);
+    assert_eq!(batch.len(), 8);
+    let frame = Event::Observations {
+        batch: &batch,
+        depth_ok: true,
+    };
+    nav.step(t, &frame);
+    assert!(
+        matches!(nav.last_correction(), Outcome::Tracked { .. }),
+        "{:?}",
+        nav.last_correction()
     );
-    assert_eq!(nav.state(), StateId::Approaching);
-    let batch: Vec<Observation> = (0..8)
-        .map(|i| Observation::new(0.8 * i as f32 + 0.01, 1.01, t, 0.9))
-        .collect();
     c.bench_function("navigator_step_batch_of_8", |b| {
         // The clock stands still: millions of 33 ms frames would be hours of mission and fire
         // the goal timeout; the step's cost does not depend on the time value.
-        let frame = Event::Observations {
-            batch: &batch,
-            depth_ok: true,
-        };
         b.iter(|| black_box(nav.step(t, black_box(&frame)).len()))
     });
     assert_eq!(nav.state(), StateId::Approaching);
+    assert!(matches!(nav.last_correction(), Outcome::Tracked { .. }));
+
+    // The frame after an unseen slip of 0.4 m sideways: the offset search (the rare path).
+    let slipped: Vec<Observation> = batch
+        .iter()
+        .map(|o| Observation::new(o.position.x, o.position.y - 0.4, t, 0.9))
+        .collect();
+    let cfg = Config::robust();
+    let robot = Pose2::new(x, 0.35 - 0.4, 0.0);
+    let start = *nav.correction();
+    let mut probe = start;
+    let out = probe.update(&slipped, nav.table(), robot, &cfg.cluster, &cfg.correction);
+    assert!(matches!(out, Outcome::Recovered { .. }), "{out:?}");
+    c.bench_function("correction_recovers_a_0_4_m_slip", |b| {
+        b.iter(|| {
+            let mut c = start;
+            black_box(c.update(
+                black_box(&slipped),
+                nav.table(),
+                robot,
+                &cfg.cluster,
+                &cfg.correction,
+            ))
+        })
+    });
 }
 
 criterion_group!(benches, observation, depth, rows, mission);

@@ -26,7 +26,8 @@
 //! 2. [`geometry`] and [`observation`]: camera → `base_link` → `odom`; one observation is a
 //!    trunk position in the odometry frame with a time and a quality.
 //! 3. [`cluster`]: observations are clustered into a bounded trunk table (Algorithm 1,
-//!    eq. (1)).
+//!    eq. (1)); trunks the robot is done with retire from it, so any row fits.
+//!    [`correction`]: the trunks correct the odometry (`odom → row`).
 //! 4. [`row`]: the row line from the confirmed trunks (eq. (2), Fig. 4).
 //! 5. [`waypoint`]: the goal pose abreast of a trunk, and the choice of the next trunk.
 //!
@@ -54,6 +55,7 @@ mod fmt;
 pub mod camera;
 pub mod cluster;
 pub mod config;
+pub mod correction;
 pub mod depth;
 pub mod geometry;
 pub mod instance;

@@ -18,7 +18,7 @@
 //! in the paper (see `robust_line`). While a confirmed trunk nearer the robot stands an aisle
 //! (`min_row_spacing_m`) or more off the winner, a nearer row is still being confirmed and no
 //! row is returned yet. The winner seeds a total-least-squares fit over its inliers (principal
-//! axis of their 2×2 covariance, nalgebra `SymmetricEigen`), refitted once after recounting
+//! axis of their 2×2 covariance, in closed form), refitted once after recounting
 //! the inliers. While walking, [`refine`] refits the trunks near the robot (`local_window_m`
 //! along the row, in a gate that widens by `tan(parallel_tol_rad)` per metre ahead of the
 //! anchor, then refitted on the strict inliers)
@@ -35,7 +35,6 @@ use crate::cluster::{TrunkId, TrunkTable};
 use crate::config::{Method, RowConfig};
 use crate::geometry::{Point2, Pose2};
 use heapless::Vec;
-use nalgebra::Matrix2;
 
 /// Which side of a line a point is on, looking along the line's direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -175,10 +174,18 @@ fn tls(pts: impl Iterator<Item = Point2> + Clone) -> Option<(Point2, (f32, f32))
         xy += dx * dy;
         yy += dy * dy;
     }
-    let eig = Matrix2::new(xx, xy, xy, yy).symmetric_eigen();
-    let i = eig.eigenvalues.imax();
-    let v = eig.eigenvectors.column(i);
-    unit(v.x, v.y).map(|d| (c, d))
+    // The principal axis in closed form: the larger eigenvalue
+    // λ = (xx + yy)/2 + √(((xx − yy)/2)² + xy²), and of its two eigenvector forms
+    // (xy, λ − xx) and (λ − yy, xy) the longer, which is the better conditioned.
+    let half = 0.5 * (xx - yy);
+    let lambda = 0.5 * (xx + yy) + libm::sqrtf(half * half + xy * xy);
+    let (v1, v2) = ((xy, lambda - xx), (lambda - yy, xy));
+    let v = if v1.0 * v1.0 + v1.1 * v1.1 >= v2.0 * v2.0 + v2.1 * v2.1 {
+        v1
+    } else {
+        v2
+    };
+    unit(v.0, v.1).map(|d| (c, d))
 }
 
 /// Orients `dir` so it does not point against `reference`.
@@ -375,9 +382,20 @@ fn opposite_line<const N: usize>(
             let _ = beyond.push((o, *id, *p));
         }
     }
-    beyond.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let cos_tol = libm::cosf(cfg.parallel_tol_rad);
-    for &(o0, id0, p0) in beyond.iter() {
+    // In order of how far beyond (then id), picked one at a time: the nearest band usually
+    // qualifies at once, so a full sort would be wasted.
+    let mut last: Option<(f32, TrunkId)> = None;
+    loop {
+        let &(o0, id0, p0) = beyond
+            .iter()
+            .filter(|b| {
+                last.is_none_or(|l| {
+                    b.0.total_cmp(&l.0).then(b.1.cmp(&l.1)) == core::cmp::Ordering::Greater
+                })
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))?;
+        last = Some((o0, id0));
         let band = beyond
             .iter()
             .filter(|(o, _, _)| (o - o0).abs() <= cfg.inlier_m)
@@ -392,7 +410,6 @@ fn opposite_line<const N: usize>(
             return Some(finish(line, p0, pts, primary.dir, cfg.inlier_m));
         }
     }
-    None
 }
 
 fn assemble<const N: usize>(
@@ -463,28 +480,41 @@ pub fn refine<const N: usize>(
         },
         Method::Robust => {
             let at = old.along(robot.position());
-            let window = |p: &Point2| (old.along(*p) - at).abs() <= cfg.local_window_m;
-            let anchor = closest(
-                pts.iter()
-                    .filter(|(_, p)| window(p) && old.offset(*p).abs() <= cfg.inlier_m),
-                robot.position(),
-            );
+            // The trunks within the window along the row, each with its place along and off
+            // the previous line, computed once for the passes below.
+            let mut local: Vec<(TrunkId, Point2, f32, f32), N> = Vec::new();
+            for &(id, p) in pts.iter() {
+                let a = old.along(p);
+                if (a - at).abs() <= cfg.local_window_m {
+                    // Cannot fail: `local` holds a subset of `pts`, at most N.
+                    let _ = local.push((id, p, a, old.offset(p)));
+                }
+            }
+            let anchor = local
+                .iter()
+                .filter(|l| l.3.abs() <= cfg.inlier_m)
+                .min_by(|a, b| {
+                    a.1.distance_sq(robot.position())
+                        .total_cmp(&b.1.distance_sq(robot.position()))
+                });
             // Ahead of the anchor the gate widens by tan(parallel_tol) per metre, so trunks after
             // a bend of up to that angle are admitted and the fit turns with the row; behind it
             // the gate stays `inlier_m`. The fit is then redone on the strict inliers of the
             // fitted line, which drops a lone distractor the wide gate let in.
-            let a0 = anchor.map_or(at, |(_, p)| old.along(p));
+            let a0 = anchor.map_or(at, |l| l.2);
             let spread = libm::tanf(cfg.parallel_tol_rad);
-            let near = |p: &Point2| {
-                window(p)
-                    && old.offset(*p).abs() <= cfg.inlier_m + spread * (old.along(*p) - a0).max(0.0)
-            };
-            let first = tls(pts.iter().map(|(_, p)| *p).filter(near));
+            let first = tls(local
+                .iter()
+                .filter(|l| l.3.abs() <= cfg.inlier_m + spread * (l.2 - a0).max(0.0))
+                .map(|l| l.1));
             let second = first.and_then(|(c, d)| {
                 let l = Line::through(c, d, TrunkId(0));
-                let strict = |p: &Point2| window(p) && l.offset(*p).abs() <= cfg.inlier_m;
-                tls(pts.iter().map(|(_, p)| *p).filter(strict))
+                tls(local
+                    .iter()
+                    .map(|x| x.1)
+                    .filter(|p| l.offset(*p).abs() <= cfg.inlier_m))
             });
+            let anchor = anchor.map(|l| (l.0, l.1));
             match (anchor, second) {
                 (Some((id, pa)), Some((c, d))) => {
                     let line = finish(Line::through(c, d, id), pa, &pts, old.dir, cfg.inlier_m);

@@ -35,6 +35,25 @@ pub struct Goal {
     pub orientation: [f32; 4],
 }
 
+impl Goal {
+    /// The same goal at `pose` (its quaternion recomputed from the new heading): a goal made in
+    /// the row frame, carried into `odom`.
+    pub fn with_pose(&self, pose: Pose2) -> Goal {
+        Goal {
+            trunk: self.trunk,
+            pose,
+            orientation: quaternion(pose.yaw),
+        }
+    }
+}
+
+/// The unit quaternion `[x, y, z, w]` of a heading `yaw` radians about +z.
+fn quaternion(yaw: f32) -> [f32; 4] {
+    let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+    let q = q.quaternion();
+    [q.i, q.j, q.k, q.w]
+}
+
 /// Why no goal could be made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -120,12 +139,10 @@ pub fn walk_ahead(robot: Pose2, row: Option<&RowEstimate>, distance_m: f32) -> G
         robot.y + distance_m * dir.1,
         yaw,
     );
-    let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
-    let q = q.quaternion();
     Goal {
         trunk: None,
         pose,
-        orientation: [q.i, q.j, q.k, q.w],
+        orientation: quaternion(yaw),
     }
 }
 

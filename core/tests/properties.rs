@@ -74,42 +74,49 @@ proptest! {
     #[test]
     fn running_mean_equals_the_exact_mean_of_associated_observations(
         paper in any::<bool>(),
-        obs in prop::collection::vec((-3.0f32..3.0, -3.0f32..3.0), 1..300),
+        weighted in any::<bool>(),
+        obs in prop::collection::vec((-3.0f32..3.0, -3.0f32..3.0, 0.05f32..=1.0), 1..300),
     ) {
+        // Each observation counts its weight (range weighting); unweighted, every one counts 1
+        // and this is the paper's exact mean.
         // The exact mean of eq. (1): no forgetting (the paper's memory, u32::MAX).
         let mut c = cfg(paper);
         c.cluster.memory_hits = u32::MAX;
         let r = c.cluster.gate_radius_m;
         let mut t = TrunkTable::<CAP>::new(c.cluster);
-        let mut lists: HashMap<u32, Vec<(f64, f64)>> = HashMap::new();
-        for (i, (x, y)) in obs.into_iter().enumerate() {
+        let mut lists: HashMap<u32, Vec<(f64, f64, f64)>> = HashMap::new();
+        for (i, (x, y, w)) in obs.into_iter().enumerate() {
+            let w = if weighted { w } else { 1.0 };
+            let q = (x as f64, y as f64, w as f64);
             // Paper mode: which trunks hold the observation in their square gate, before it.
             let boxed: Vec<u32> = t
                 .iter()
                 .filter(|tr| (x - tr.position().x).abs() <= r && (y - tr.position().y).abs() <= r)
                 .map(|tr| tr.id().0)
                 .collect();
-            match t.observe(&Observation::new(x, y, Instant::from_millis(i as u64), 1.0)) {
+            let o = Observation::new(x, y, Instant::from_millis(i as u64), 1.0);
+            match t.observe_weighted(&o, w) {
                 Ok(Association::Opened { id, evicted }) => {
                     if let Some(e) = evicted {
                         lists.remove(&e.0);
                     }
-                    lists.insert(id.0, vec![(x as f64, y as f64)]);
+                    lists.insert(id.0, vec![q]);
                 }
                 Ok(Association::Joined { id, updated, merged_away, .. }) => {
                     if paper {
                         prop_assert_eq!(updated as usize, boxed.len());
                         for b in &boxed {
-                            lists.get_mut(b).unwrap().push((x as f64, y as f64));
+                            lists.get_mut(b).unwrap().push(q);
                         }
                     } else {
-                        lists.get_mut(&id.0).unwrap().push((x as f64, y as f64));
+                        lists.get_mut(&id.0).unwrap().push(q);
                         if let Some(m) = merged_away {
                             let gone = lists.remove(&m.0).unwrap();
                             lists.get_mut(&id.0).unwrap().extend(gone);
                         }
                     }
                 }
+                Ok(Association::Retired) => prop_assert!(false, "nothing retired, nothing absorbed"),
                 Err(e) => prop_assert!(false, "finite observation rejected: {e:?}"),
             }
         }
@@ -117,8 +124,10 @@ proptest! {
         for tr in t.iter() {
             let l = &lists[&tr.id().0];
             prop_assert_eq!(l.len() as u32, tr.hits());
-            let n = l.len() as f64;
-            let (mx, my) = (l.iter().map(|p| p.0).sum::<f64>() / n, l.iter().map(|p| p.1).sum::<f64>() / n);
+            let n: f64 = l.iter().map(|p| p.2).sum();
+            prop_assert!((tr.evidence() as f64 - n).abs() < 1e-3 * n.max(1.0));
+            let mx = l.iter().map(|p| p.0 * p.2).sum::<f64>() / n;
+            let my = l.iter().map(|p| p.1 * p.2).sum::<f64>() / n;
             let p = tr.position();
             prop_assert!((p.x as f64 - mx).abs() < 1e-4 && (p.y as f64 - my).abs() < 1e-4,
                 "trunk {} at ({}, {}) but the mean of its {} observations is ({mx}, {my})", tr.id(), p.x, p.y, l.len());

@@ -32,7 +32,8 @@ pub enum Stim {
     Blind,
     /// The same pose again.
     Pose,
-    /// The pose 5 m to the side: an odometry jump.
+    /// The pose 5 m to the side: an odometry jump (the trunks move with the odometry frame, as
+    /// they would for a real robot).
     PoseJump,
     /// Locomotion reached the goal (the robot is then at the last goal).
     GoalReached,
@@ -116,6 +117,8 @@ pub fn table_config() -> Config {
     c.mission.sensor_timeout = Duration::from_secs(100);
     // The table shows the decision itself; the dwell before it has its own test.
     c.mission.search_dwell = Duration::ZERO;
+    // One frame of `See` confirms every trunk, near or far (range weighting has its own tests).
+    c.cluster.range_weight_m = f32::MAX;
     c
 }
 
@@ -129,6 +132,9 @@ pub struct Harness {
     pub robot: Pose2,
     /// The true trunks.
     pub trunks: Vec<Point2>,
+    /// How far the odometry frame has jumped (`PoseJump`): the trunks are seen this far off
+    /// their true places, metres.
+    pub odom_offset: Point2,
     /// The last goal commanded.
     pub last_goal: Option<Pose2>,
     /// How many of the last `fire`'s commands came from the step before the event itself
@@ -156,6 +162,7 @@ impl Harness {
             now: Instant::from_secs(1),
             robot,
             trunks,
+            odom_offset: Point2::new(0.0, 0.0),
             last_goal: None,
             pre_step_commands: 0,
             pre_step_state: StateId::Idle,
@@ -186,6 +193,7 @@ impl Harness {
             ),
             Stim::PoseJump => {
                 self.robot.y += 5.0;
+                self.odom_offset.y += 5.0;
                 (
                     Duration::from_millis(100),
                     vec![],
@@ -247,11 +255,10 @@ impl Harness {
     fn see(&self) -> Vec<Observation> {
         let mut v = Vec::new();
         for _ in 0..3 {
-            v.extend(
-                self.trunks
-                    .iter()
-                    .map(|p| Observation::new(p.x, p.y, self.now, 0.9)),
-            );
+            v.extend(self.trunks.iter().map(|p| {
+                let (x, y) = (p.x + self.odom_offset.x, p.y + self.odom_offset.y);
+                Observation::new(x, y, self.now, 0.9)
+            }));
         }
         v
     }

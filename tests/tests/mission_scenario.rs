@@ -186,7 +186,10 @@ fn a_goal_that_keeps_failing_is_skipped_with_a_reason_and_the_next_trunk_is_take
             why: vinepilot_core::cluster::SkipReason::GoalFailed
         })
     );
-    assert_eq!((s.state, s.skipped, s.pending), (Approaching, 1, 4));
+    // T1 to T3 pending; T4, 3.8 m from the robot, has three sightings that count 0.55 each
+    // (range weighting), not yet the evidence of more than two.
+    assert_eq!((s.state, s.skipped, s.pending), (Approaching, 1, 3));
+    assert!(!nav.table().get(TrunkId(4)).unwrap().is_confirmed());
 }
 
 #[test]
@@ -219,4 +222,52 @@ fn the_search_looks_for_search_dwell_before_it_decides_on_the_row() {
         },
     );
     assert_eq!(nav.state(), Approaching);
+}
+
+/// A pathological scene: 81 trunk-like things 0.3 m apart in front of the robot, more than
+/// the 64-trunk table holds; 64 of them seen and confirmed first. The navigator says so, once per episode, in a
+/// `Status` with `Reason::TableFull`, and counts every refused observation.
+#[test]
+fn a_table_full_of_confirmed_trunks_says_so_in_a_status() {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    nav.step(Instant::ZERO, &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(Instant::ZERO, &Event::Start);
+    let grid: Vec<Observation> = (0..9)
+        .flat_map(|i| (0..9).map(move |j| (i, j)))
+        .map(|(i, j)| Observation::new(0.3 * i as f32, 0.4 + 0.3 * j as f32, Instant::ZERO, 0.9))
+        .collect();
+    let mut reports = Vec::new();
+    for k in 1..=10u64 {
+        let t = Instant::from_millis(200 * k);
+        // The first 64 for six frames (all confirmed), then the other 17 come into view.
+        let seen = if k <= 6 { 64 } else { grid.len() };
+        let batch: Vec<Observation> = grid[..seen]
+            .iter()
+            .map(|o| Observation { time: t, ..*o })
+            .collect();
+        let cmds = nav.step(
+            t,
+            &Event::Observations {
+                batch: &batch,
+                depth_ok: true,
+            },
+        );
+        for c in cmds {
+            if let Command::Status(s) = c
+                && let Some(Reason::TableFull { refused }) = s.reason
+            {
+                reports.push((k, refused));
+            }
+        }
+    }
+    assert_eq!(nav.table().len(), 64);
+    assert_eq!(nav.table().confirmed().count(), 64);
+    let refused = nav.stats().table_full;
+    assert_eq!(
+        refused,
+        4 * 17,
+        "the 17 newcomers, refused in each of four frames"
+    );
+    assert_eq!(reports.len(), 1, "one report per episode: {reports:?}");
+    assert!(reports[0].1 > 0);
 }

@@ -10,8 +10,9 @@ use vinepilot_core::cluster::TrunkTable;
 use vinepilot_core::config::Config;
 use vinepilot_core::depth::{DepthImage, Mask, PixelRect};
 use vinepilot_core::geometry::Transform;
+use vinepilot_core::mission::{Command, Event, StateId};
 use vinepilot_core::observation::{TrunkPixel, observe};
-use vinepilot_core::{Instant, Observation, Pose2, row, waypoint};
+use vinepilot_core::{Instant, Navigator, Observation, Pose2, row, waypoint};
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -157,4 +158,82 @@ fn thousands_of_observations_through_the_core_allocate_nothing() {
             cfg.cluster.method
         );
     }
+}
+
+/// A navigator walked down a 120-vine two-sided row: landmark correction every frame (with a
+/// slip the jump detector does not see, which the offset search recovers), trunks retiring
+/// behind the robot, vines visited. Frames live in a fixed array: the test itself allocates
+/// nothing either.
+fn walk_a_long_row(cfg: Config) -> Navigator {
+    let mut nav = Navigator::new(cfg).expect("valid");
+    let mut t = Instant::from_secs(1);
+    let (mut x, mut odom_dy) = (-1.0f32, 0.0f32);
+    nav.step(t, &Event::Pose(Pose2::new(x, 0.35, 0.0)));
+    nav.step(t, &Event::Start);
+    let (mut goal_x, mut working) = (None::<f32>, false);
+    for k in 0..2_000u32 {
+        t = t + vinepilot_core::Duration::from_millis(200);
+        if !working {
+            x += 0.1;
+        }
+        // At frame 300 the odometry slips 0.4 m sideways, under the jump detector's bound
+        // (0.6 m in 200 ms) and beyond the correction's gate: the search recovers it.
+        if k == 300 {
+            odom_dy += 0.4;
+        }
+        let mut next_goal = None;
+        let mut feed = |nav: &mut Navigator, e: &Event<'_>| {
+            for c in nav.step(t, e) {
+                if let Command::GoTo(g) = c {
+                    next_goal = Some(g.pose.x);
+                }
+            }
+        };
+        feed(&mut nav, &Event::Pose(Pose2::new(x, 0.35 + odom_dy, 0.0)));
+        let mut frame = [Observation::new(0.0, 0.0, t, 0.9); 16];
+        let mut n = 0;
+        for side in [1.25f32, -1.25] {
+            for i in 0..120 {
+                let tx = 0.8 * i as f32;
+                if (1.0..4.2).contains(&(tx - x)) && n < frame.len() {
+                    frame[n] = Observation::new(tx, side + odom_dy, t, 0.9);
+                    n += 1;
+                }
+            }
+        }
+        feed(
+            &mut nav,
+            &Event::Observations {
+                batch: &frame[..n],
+                depth_ok: true,
+            },
+        );
+        if working {
+            working = false;
+            feed(&mut nav, &Event::TaskDone);
+        } else if goal_x.is_some_and(|g| x >= g) {
+            goal_x = None;
+            working = true;
+            feed(&mut nav, &Event::GoalReached);
+        }
+        if next_goal.is_some() {
+            goal_x = next_goal;
+        }
+        if nav.state() == StateId::RowComplete {
+            break;
+        }
+    }
+    nav
+}
+
+#[test]
+fn a_navigator_walking_a_long_row_with_a_slip_allocates_nothing() {
+    let mut nav = None;
+    let n = allocations_in(|| nav = Some(walk_a_long_row(Config::robust())));
+    let nav = nav.expect("ran");
+    let c = nav.correction().stats();
+    let r = nav.table().retired().stats();
+    assert!(c.tracked > 100 && c.recovered >= 1, "{c:?}");
+    assert!(r.retired > 100 && r.visited > 80, "{r:?}");
+    assert_eq!(n, 0, "the navigator made {n} heap allocations");
 }

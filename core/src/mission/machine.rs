@@ -29,6 +29,7 @@ use super::failsafe::{Action, Timers};
 use super::types::{Command, Commands, Reason, StateId};
 use crate::cluster::{SkipReason, TrunkId, TrunkTable};
 use crate::config::Config;
+use crate::correction::Correction;
 use crate::geometry::{Point2, Pose2};
 use crate::row::{self, RowEstimate};
 use crate::time::Instant;
@@ -57,8 +58,9 @@ pub enum Trace {
     Exit(Node),
 }
 
-/// Reasons one step can record (the event's, plus one per failsafe round).
-pub const REASON_CAPACITY: usize = 4;
+/// Reasons one step can record: the frame's (a vine passed, a full table), the event's, and
+/// one per failsafe round.
+pub const REASON_CAPACITY: usize = 6;
 
 /// Entries and exits one step can record.
 pub const TRACE_CAPACITY: usize = 16;
@@ -84,7 +86,10 @@ pub enum Input {
 /// What the handlers work on besides the shared storage.
 pub struct Ctx<'a> {
     pub now: Instant,
+    /// The robot's pose in the row frame.
     pub robot: Pose2,
+    /// `odom → row`: goals go out in `odom`.
+    pub correction: &'a Correction,
     pub cfg: &'a Config,
     pub table: &'a mut TrunkTable,
     pub row: &'a mut Option<RowEstimate>,
@@ -95,9 +100,14 @@ pub struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn note(&mut self, r: Reason) {
-        // More than REASON_CAPACITY reasons in one step cannot happen (at most one per
-        // failsafe round plus the event's); a full list keeps the earliest.
+        // More than REASON_CAPACITY reasons in one step cannot happen (the frame's, the
+        // event's, one per failsafe round); a full list keeps the earliest.
         let _ = self.reasons.push(r);
+    }
+    /// Sends `goal` (made in the row frame) in `odom`.
+    fn go_to(&mut self, goal: &waypoint::Goal) {
+        let g = goal.with_pose(self.correction.pose_to_odom(goal.pose));
+        self.emit(Command::GoTo(g));
     }
     fn emit(&mut self, c: Command) {
         // A full queue counts the overflow itself; the command is dropped, never a panic.
@@ -118,6 +128,7 @@ pub struct Mission {
     search_since: Option<Instant>,
     goal_since: Option<Instant>,
     task_since: Option<Instant>,
+    /// Where the current goal's trunk was, in `odom`, when the goal was sent.
     goal_trunk_at: Point2,
     task_open: bool,
 }
@@ -151,6 +162,14 @@ impl Mission {
 }
 
 impl State {
+    /// The trunk the mission is approaching or working at.
+    pub fn target(&self) -> Option<TrunkId> {
+        match self {
+            State::Approaching { target, .. } | State::Working { target } => Some(*target),
+            _ => None,
+        }
+    }
+
     pub fn id(&self) -> StateId {
         match self {
             State::Idle {} => StateId::Idle,
@@ -345,7 +364,7 @@ impl Mission {
             context.row.as_ref(),
             context.cfg.mission.walk_ahead_m,
         );
-        context.emit(Command::GoTo(goal));
+        context.go_to(&goal);
     }
 
     #[action]
@@ -381,7 +400,9 @@ impl Mission {
                 self.retry_or_skip(*target, *retries, SkipReason::GoalTimeout, context)
             }
             (Input::Observed { .. }, Some(p)) => {
-                // Re-issue the goal when the trunk's estimate has moved.
+                // Re-issue the goal when the trunk's estimate has moved, in `odom`: a new
+                // estimate or a new correction.
+                let p = context.correction.to_odom(p);
                 if p.distance(self.goal_trunk_at) > context.cfg.mission.retarget_m {
                     self.issue_goal(*target, context);
                 }
@@ -621,8 +642,8 @@ impl Mission {
             waypoint::goal_for(context.table, target, row, context.cfg),
             context.table.get(target),
         ) {
-            self.goal_trunk_at = t.position();
-            context.emit(Command::GoTo(goal));
+            self.goal_trunk_at = context.correction.to_odom(t.position());
+            context.go_to(&goal);
         }
     }
 }

@@ -11,8 +11,10 @@
 //! (`machine`, the state tree is drawn in its module doc and in `docs/mission.md`). One call of
 //! `step(now, event)`:
 //!
-//! 1. feeds the data: observations into the trunk table and the row re-estimate, poses into
-//!    the odometry-jump check (a jump remaps the table by the jump and drops the row);
+//! 1. feeds the data: a camera frame into the landmarks (`frame.rs`: the landmark correction,
+//!    the passing and retirement of trunks behind the robot, the trunk table, the row
+//!    re-estimate); a pose into the odometry-jump check (a jump is folded into the
+//!    `odom → row` correction, and the row is dropped);
 //! 2. hands the event to the machine;
 //! 3. asks the arbiter for the most severe pending failsafe action and hands that over too,
 //!    again while that changes the state (at most three rounds);
@@ -21,23 +23,33 @@
 //! 5. appends a [`Command::Status`] if the state changed or a reason was recorded (a skip, a
 //!    fault), and returns the step's commands.
 //!
+//! **Frames.** The trunk table, the row and the targets live in the *row frame*: `odom`
+//! corrected by the trunks ([`crate::correction`]; the identity until a correction or a
+//! detected jump moves it). Observations and poses arrive in `odom` and are carried into it;
+//! goals are carried back, so every [`Command::GoTo`] is in `odom`, where the walking
+//! controller works.
+//!
 //! Time is the `now` argument, never read; a `now` earlier than the previous step's is treated
 //! as the previous one and counted. Commands go into a queue of [`COMMAND_CAPACITY`]; no step
-//! emits more than five, and an overflow is counted, never a panic. No allocation anywhere.
+//! emits more than ten, and an overflow is counted, never a panic. No allocation anywhere.
 
 pub mod failsafe;
+mod frame;
 mod machine;
 mod types;
 
+pub use frame::PASS_PER_STEP;
 pub use machine::{Node, REASON_CAPACITY, TRACE_CAPACITY, Trace};
 pub use types::{Command, Commands, Event, QueueFull, Reason, StateId, Status};
 
 use crate::cluster::{TrunkTable, Visit};
 use crate::config::{COMMAND_CAPACITY, Config, ConfigError};
-use crate::geometry::{Point2, Pose2};
-use crate::row::{self, RowEstimate};
+use crate::correction::{Correction, Outcome};
+use crate::geometry::Pose2;
+use crate::row::RowEstimate;
 use crate::time::Instant;
 use failsafe::Failsafe;
+use frame::Landmarks;
 use machine::{Ctx, Input, Mission};
 use statig::blocking::{IntoStateMachineExt, StateMachine};
 
@@ -47,8 +59,12 @@ use statig::blocking::{IntoStateMachineExt, StateMachine};
 pub struct NavigatorStats {
     /// Calls of [`Navigator::step`].
     pub steps: u32,
-    /// Observations the trunk table refused (non-finite, or the table full of confirmed trunks).
+    /// Observations the trunk table refused (non-finite, scored below `min_quality`, or the
+    /// table full of confirmed trunks).
     pub observations_rejected: u32,
+    /// Of those, refused because the table was full of confirmed trunks (each episode is
+    /// reported by a `Status` with [`Reason::TableFull`]).
+    pub table_full: u32,
     /// Poses refused for being non-finite.
     pub poses_rejected: u32,
     /// Steps whose `now` was earlier than the previous step's.
@@ -68,8 +84,14 @@ const FAILSAFE_ROUNDS: usize = 3;
 pub struct Navigator {
     cfg: Config,
     table: TrunkTable,
+    correction: Correction,
     row: Option<RowEstimate>,
     robot: Pose2,
+    /// The previous frame had observations refused for a full table (a `TableFull` episode
+    /// is reported once, when it starts).
+    full_episode: bool,
+    /// What the landmark correction did with the last frame.
+    last_correction: Outcome,
     last_now: Instant,
     failsafe: Failsafe,
     machine: StateMachine<Mission>,
@@ -86,8 +108,11 @@ impl Navigator {
         let mut nav = Self {
             cfg,
             table: TrunkTable::new(cfg.cluster),
+            correction: Correction::new(),
             row: None,
             robot: Pose2::default(),
+            full_episode: false,
+            last_correction: Outcome::TooFew,
             last_now: Instant::ZERO,
             failsafe: Failsafe::new(),
             machine: Mission::new().state_machine(),
@@ -119,17 +144,7 @@ impl Navigator {
             Event::Tick => Some(Input::Tick),
             Event::Observations { batch, depth_ok } => {
                 self.failsafe.frame(now, depth_ok);
-                for o in batch {
-                    if self.table.observe(o).is_err() {
-                        self.stats.observations_rejected =
-                            self.stats.observations_rejected.saturating_add(1);
-                    }
-                }
-                if let Some(prev) = self.row {
-                    self.row = row::refine(&prev, &self.table, self.robot, &self.cfg.row)
-                        .ok()
-                        .or(Some(prev));
-                }
+                self.frame(batch);
                 Some(Input::Observed { depth_ok })
             }
             Event::Pose(p) => self.pose(now, p),
@@ -140,6 +155,10 @@ impl Navigator {
             Event::Start => {
                 if matches!(before, StateId::Idle | StateId::RowComplete) {
                     self.failsafe.arm(now);
+                }
+                if before == StateId::RowComplete {
+                    // A new row, which may run the other way: what was done is in the last.
+                    self.table.forget_retired();
                 }
                 Some(Input::Start)
             }
@@ -191,6 +210,35 @@ impl Navigator {
         self.out.as_slice()
     }
 
+    /// One camera frame into the landmarks; a full table is reported when an episode starts.
+    fn frame(&mut self, batch: &[crate::Observation]) {
+        let target = self.machine.state().target();
+        let runs = matches!(
+            self.state(),
+            StateId::Searching | StateId::Selecting | StateId::Approaching | StateId::Working
+        );
+        let result = Landmarks {
+            cfg: &self.cfg,
+            table: &mut self.table,
+            correction: &mut self.correction,
+            row: &mut self.row,
+            reasons: &mut self.reasons,
+        }
+        .frame(batch, self.robot, target, runs);
+        self.last_correction = result.correction;
+        let s = &mut self.stats;
+        s.observations_rejected = s.observations_rejected.saturating_add(result.rejected);
+        s.table_full = s.table_full.saturating_add(result.table_full);
+        if result.table_full == 0 {
+            self.full_episode = false;
+        } else if !self.full_episode {
+            let refused = u16::try_from(result.table_full).unwrap_or(u16::MAX);
+            // The frame is the step's first source of reasons and notes at most PASS_PER_STEP,
+            // so there is room; were there not, the next frame would report it.
+            self.full_episode = self.reasons.push(Reason::TableFull { refused }).is_ok();
+        }
+    }
+
     fn pose(&mut self, now: Instant, p: Pose2) -> Option<Input> {
         if !p.is_finite() {
             self.stats.poses_rejected = self.stats.poses_rejected.saturating_add(1);
@@ -198,14 +246,10 @@ impl Navigator {
         }
         if let Some(jump) = self.failsafe.pose(now, p, &self.cfg.mission) {
             self.stats.odometry_jumps = self.stats.odometry_jumps.saturating_add(1);
-            // The odometry frame moved under the robot: carry the trunks along (p_new = T_to ·
-            // T_from⁻¹ · p_old) and drop the row, which the mission searches for again.
-            let (dyaw, from, to) = (jump.to.yaw - jump.from.yaw, jump.from, jump.to);
-            let (c, s) = (libm::cosf(dyaw), libm::sinf(dyaw));
-            self.table.remap(|q| {
-                let (dx, dy) = (q.x - from.x, q.y - from.y);
-                Point2::new(to.x + c * dx - s * dy, to.y + s * dx + c * dy)
-            });
+            // The odometry frame moved under the robot: the correction takes the jump back, so
+            // the trunks stay where they are in the row frame; the row is dropped, and the
+            // mission searches for it again.
+            self.correction.absorb_jump(jump.from, jump.to);
             self.row = None;
         }
         self.robot = p;
@@ -226,6 +270,7 @@ impl Navigator {
             machine,
             cfg,
             table,
+            correction,
             row,
             robot,
             out,
@@ -235,7 +280,8 @@ impl Navigator {
         } = self;
         let mut ctx = Ctx {
             now,
-            robot: *robot,
+            robot: correction.pose_to_row(*robot),
+            correction,
             cfg,
             table,
             row,
@@ -247,7 +293,12 @@ impl Navigator {
     }
 
     fn status(&self, state: StateId, reason: Option<Reason>) -> Status {
-        let (mut visited, mut skipped, mut pending) = (0u16, 0u16, 0u16);
+        let gone = self.table.retired().stats();
+        let (mut visited, mut skipped, mut pending) = (
+            u16::try_from(gone.visited).unwrap_or(u16::MAX),
+            u16::try_from(gone.skipped).unwrap_or(u16::MAX),
+            0u16,
+        );
         for t in self.table.confirmed() {
             let c = match t.visit() {
                 Visit::Visited => &mut visited,
@@ -269,17 +320,30 @@ impl Navigator {
     pub fn state(&self) -> StateId {
         self.machine.state().id()
     }
-    /// The trunk table.
+    /// The trunk table (positions in the row frame).
     pub fn table(&self) -> &TrunkTable {
         &self.table
     }
-    /// The current row estimate.
+    /// The `odom → row` correction: [`Correction::to_odom`] carries a trunk of
+    /// [`Navigator::table`] into `odom`.
+    pub fn correction(&self) -> &Correction {
+        &self.correction
+    }
+    /// The current row estimate (row frame).
     pub fn row(&self) -> Option<&RowEstimate> {
         self.row.as_ref()
     }
-    /// The latest accepted robot pose.
+    /// The latest accepted robot pose, in `odom`.
     pub fn robot(&self) -> Pose2 {
         self.robot
+    }
+    /// What the landmark correction did with the last camera frame.
+    pub fn last_correction(&self) -> Outcome {
+        self.last_correction
+    }
+    /// The latest accepted robot pose, in the row frame.
+    pub fn robot_in_row(&self) -> Pose2 {
+        self.correction.pose_to_row(self.robot)
     }
     /// The configuration.
     pub fn config(&self) -> &Config {
@@ -302,3 +366,6 @@ impl Navigator {
 /// `COMMAND_CAPACITY` must hold the most commands one step can emit: Stop, AbortTask, GoTo,
 /// Scan, and a Status per reason.
 const _: () = assert!(COMMAND_CAPACITY >= 4 + REASON_CAPACITY);
+/// The frame's reasons (passes and a full table) leave room for the event's and the failsafe
+/// rounds'.
+const _: () = assert!(REASON_CAPACITY >= PASS_PER_STEP + 1 + 1 + FAILSAFE_ROUNDS);

@@ -119,6 +119,13 @@ pub enum Reason {
     NoRowFound,
     /// No vine left in the row after the walks ahead.
     RowDone,
+    /// The trunk table is full of confirmed trunks and refused observations: new trunks go
+    /// unseen until trunks retire (reported when an episode starts; counted in the
+    /// navigator's stats).
+    TableFull {
+        /// Observations of the frame that were refused.
+        refused: u16,
+    },
     /// Emergency stop.
     EStop,
     /// Operator pause.

@@ -29,8 +29,9 @@ use serde::{Deserialize, Serialize};
 pub const LOG_MAGIC: [u8; 5] = *b"VPLOG";
 /// The first bytes of a command stream.
 pub const COMMANDS_MAGIC: [u8; 5] = *b"VPCMD";
-/// Version of the log layout (the header's fields and the meaning of the frames).
-pub const LOG_FORMAT: u16 = 1;
+/// Version of the log layout (the header's fields and the meaning of the frames). Format 2:
+/// the configuration gained retirement, range weighting and the landmark correction.
+pub const LOG_FORMAT: u16 = 2;
 
 /// Frame 0 of a log.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -99,6 +100,14 @@ impl core::fmt::Display for ReplayError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::NotALog => write!(f, "not a vinepilot log (it must start with \"VPLOG\")"),
+            Self::Frame {
+                frame: 0,
+                error: WireError::Malformed,
+            } => write!(
+                f,
+                "frame 0: not a log header of format {LOG_FORMAT} (a log written by another \
+                 vinepilot version?)"
+            ),
             Self::Frame { frame, error } => write!(f, "frame {frame}: {error}"),
             Self::Format(v) => write!(f, "log format {v}, this build reads format {LOG_FORMAT}"),
             Self::ConfigHash => write!(f, "the header's configuration does not match its hash"),

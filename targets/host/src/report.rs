@@ -81,6 +81,27 @@ pub struct TrialReport {
     pub sim_s: f64,
     /// What the navigator reported (skips, faults, how the row ended), in order.
     pub reasons: Vec<String>,
+    /// The navigator's counters over the trial.
+    pub counters: TrialCounters,
+}
+
+/// One trial's navigator counters: what was refused and what the correction did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrialCounters {
+    /// Observations the trunk table refused (non-finite, scored low, or the table full).
+    pub observations_rejected: u32,
+    /// Of those, refused because the table was full of confirmed trunks.
+    pub table_full: u32,
+    /// Odometry jumps the mission detected.
+    pub odometry_jumps: u32,
+    /// Frames whose landmark-correction fit was applied, in whole or in part.
+    pub correction_tracked: u32,
+    /// Frames where the correction searched for a slip beyond its gate.
+    pub correction_searched: u32,
+    /// Searches that found and corrected a slip.
+    pub correction_recovered: u32,
+    /// Searches that found no offset enough observations agree on (nothing applied).
+    pub correction_refused: u32,
 }
 
 /// One target vine in one trial.
@@ -138,6 +159,9 @@ pub struct Report {
     pub vines_visited: usize,
     /// Target vines skipped (with a reason).
     pub vines_skipped: usize,
+    /// Target vines neither visited nor skipped with a reason in a row the mission said was
+    /// done (`RowDone`): vines the navigator lost silently. Must be 0.
+    pub vines_left_without_reason: usize,
     /// Goals for trunks that match no real vine within the gate.
     pub false_waypoints: u32,
     /// Generated goal vs ideal goal, metres.
@@ -192,9 +216,15 @@ impl Report {
         let mut faults = Vec::new();
         let mut final_state = BTreeMap::new();
         let mut false_waypoints = 0;
+        let mut left_without_reason = 0;
         for (i, (s, t)) in trials.iter().enumerate() {
             let i = i as u32;
             false_waypoints += t.false_waypoints;
+            left_without_reason += t
+                .vines
+                .iter()
+                .filter(|v| v.row_done && !v.visited && v.skip.is_none())
+                .count();
             *final_state
                 .entry(t.final_state.name().to_string())
                 .or_insert(0) += 1;
@@ -214,6 +244,15 @@ impl Report {
                 final_state: t.final_state.name().to_string(),
                 sim_s: r4(t.sim_s),
                 reasons: t.reasons.clone(),
+                counters: TrialCounters {
+                    observations_rejected: t.navigator.observations_rejected,
+                    table_full: t.navigator.table_full,
+                    odometry_jumps: t.navigator.odometry_jumps,
+                    correction_tracked: t.correction.tracked,
+                    correction_searched: t.correction.searched,
+                    correction_recovered: t.correction.recovered,
+                    correction_refused: t.correction.refused,
+                },
             });
             for v in &t.vines {
                 wp.extend(v.waypoint_error_m);
@@ -259,6 +298,7 @@ impl Report {
             vines_total: per_vine.len(),
             vines_visited: per_vine.iter().filter(|v| v.visited).count(),
             vines_skipped: per_vine.iter().filter(|v| v.skip_reason.is_some()).count(),
+            vines_left_without_reason: left_without_reason,
             false_waypoints,
             waypoint_error_m: Stats::of(&wp),
             arrival_error_m: Stats::of(&arr),
@@ -287,8 +327,11 @@ impl Report {
         m.insert(
             "vines",
             format!(
-                "{} of {} visited, {} skipped",
-                self.vines_visited, self.vines_total, self.vines_skipped
+                "{} of {} visited, {} skipped, {} left without a reason",
+                self.vines_visited,
+                self.vines_total,
+                self.vines_skipped,
+                self.vines_left_without_reason
             ),
         );
         m.insert("false_waypoints", self.false_waypoints.to_string());
@@ -334,11 +377,26 @@ impl Report {
             ),
         );
         m.insert("final_state", format!("{:?}", self.final_state));
+        // The faults that fired, each with how many trials it fired in (when more than one).
+        let mut fired: Vec<(String, usize)> = Vec::new();
+        for f in &self.faults {
+            let key = format!("{}@{:.2}s", f.kind, f.at_s);
+            match fired.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, n)) => *n += 1,
+                None => fired.push((key, 1)),
+            }
+        }
         m.insert(
             "faults",
-            self.faults
+            fired
                 .iter()
-                .map(|f| format!("{}@{:.2}s", f.kind, f.at_s))
+                .map(|(k, n)| {
+                    if *n > 1 {
+                        format!("{k} x{n}")
+                    } else {
+                        k.clone()
+                    }
+                })
                 .collect::<Vec<_>>()
                 .join(", "),
         );

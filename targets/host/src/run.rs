@@ -138,6 +138,10 @@ pub fn summary(reports: &[&Report]) -> String {
             Box::new(|r: &Report| r.vines_skipped.to_string()),
         ),
         (
+            "vines left, no reason",
+            Box::new(|r: &Report| r.vines_left_without_reason.to_string()),
+        ),
+        (
             "false waypoints",
             Box::new(|r: &Report| r.false_waypoints.to_string()),
         ),

@@ -44,6 +44,9 @@ pub const BUILT_IN: &[(&str, &str)] = &[
         include_str!("../scenarios/odometry-jump.toml"),
     ),
     ("estop", include_str!("../scenarios/estop.toml")),
+    ("long-row", include_str!("../scenarios/long-row.toml")),
+    ("slip", include_str!("../scenarios/slip.toml")),
+    ("drift", include_str!("../scenarios/drift.toml")),
 ];
 
 /// The scenario `vinepilot sim` runs without `--scenario`.
@@ -266,8 +269,14 @@ pub enum FaultKind {
     GoalFailure,
     /// The next `count` tasks fail.
     TaskFailure,
-    /// The odometry estimate jumps sideways by `jump_m`.
+    /// The odometry estimate jumps sideways by `jump_m`, in one control step (the
+    /// navigator's jump detector sees a jump of more than about 0.45 m).
     OdometryJump,
+    /// The odometry estimate slips by (`dx_m`, `dy_m`, `dyaw_rad`), spread evenly over
+    /// `duration_s` so that no step is a discontinuity (a foot slip, a visual-odometry reset
+    /// that the jump detector does not see). The robot does not move; the walking controller
+    /// keeps its goal in `odom`.
+    Slip,
     /// The operator presses the emergency stop.
     Estop,
 }
@@ -281,19 +290,61 @@ pub struct Fault {
     /// When, seconds after the start.
     #[serde(deserialize_with = "non_negative")]
     pub at_s: f64,
-    /// How long (camera-loss), seconds.
-    #[serde(default = "five", deserialize_with = "non_negative")]
-    pub duration_s: f64,
+    /// How long, seconds: the camera loss (default 5 s), or the slip (default 0.5 s).
+    #[serde(
+        default,
+        deserialize_with = "non_negative_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub duration_s: Option<f64>,
     /// How many goals or tasks fail (goal-failure, task-failure).
     #[serde(default = "one_u32", deserialize_with = "at_least_one")]
     pub count: u32,
     /// How far the odometry jumps (odometry-jump), metres.
     #[serde(default = "one_f64", deserialize_with = "non_negative")]
     pub jump_m: f64,
+    /// `slip`: how far the odometry estimate slips along the world x axis, metres.
+    #[serde(default, deserialize_with = "finite")]
+    pub dx_m: f64,
+    /// `slip`: how far it slips along the world y axis, metres.
+    #[serde(default, deserialize_with = "finite")]
+    pub dy_m: f64,
+    /// `slip`: how far its heading turns, radians.
+    #[serde(default, deserialize_with = "finite")]
+    pub dyaw_rad: f64,
 }
 
-fn five() -> f64 {
-    5.0
+impl Fault {
+    /// How long the fault lasts, seconds: `duration_s`, or the kind's default (camera-loss
+    /// 5 s, slip 0.5 s, others 0).
+    pub fn duration(&self) -> f64 {
+        self.duration_s.unwrap_or(match self.kind {
+            FaultKind::CameraLoss => 5.0,
+            FaultKind::Slip => 0.5,
+            _ => 0.0,
+        })
+    }
+}
+
+/// Odometry drift that overrides the robot profile's (`docs/scenarios.md`, "Robots"). Each
+/// trial draws its own heading bias and scale error from these standard deviations.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Odometry {
+    /// Standard deviation of the per-trial heading bias, radians per metre walked (the
+    /// profile's when absent).
+    #[serde(
+        deserialize_with = "non_negative_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub heading_drift_rad_per_m: Option<f64>,
+    /// Standard deviation of the per-trial scale error, a fraction (0.01 = 1 %; the profile's
+    /// when absent).
+    #[serde(
+        deserialize_with = "non_negative_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub scale_drift: Option<f64>,
 }
 fn one_u32() -> u32 {
     1
@@ -334,6 +385,9 @@ pub struct Scenario {
     /// The task.
     #[serde(default)]
     pub task: Task,
+    /// Odometry drift, overriding the robot profile's.
+    #[serde(default)]
+    pub odometry: Odometry,
     /// Faults on a schedule.
     #[serde(default)]
     pub faults: Vec<Fault>,
@@ -388,6 +442,21 @@ fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
             "must be a finite number >= 0, got {v}"
         )))
     }
+}
+
+fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "must be a finite number, got {v}"
+        )))
+    }
+}
+
+fn non_negative_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    non_negative(d).map(Some)
 }
 
 fn probability<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {

@@ -1,10 +1,16 @@
-//! Every built-in scenario, run with its own fixed seed, against a snapshot of its key figures;
-//! the fault scenarios end stopped, report the fault, and lose no trunk silently; a report is
-//! byte-identical on one and on two threads; the rendered scenarios run the whole chain from
-//! pixels to waypoints, and field-row-rendered reaches every vine.
+//! Every built-in scenario, run with its own fixed seed over 20 trials, against a snapshot of
+//! its key figures, losing no vine silently; the field scenarios (`long-row`, `slip`, `drift`)
+//! meet the bars of issue 12; the fault scenarios end stopped, report the fault, and lose no
+//! trunk silently; a report is byte-identical on one and on two threads; the rendered
+//! scenarios run the whole chain from pixels to waypoints, and field-row-rendered reaches every
+//! vine.
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+use vinepilot::report::Report;
 use vinepilot::run::{RunSpec, run};
 use vinepilot::scenario::{BUILT_IN, Scenario};
 use vinepilot_core::Config;
+use vinepilot_core::cluster::Visit;
 use vinepilot_core::mission::StateId;
 
 fn spec(s: &Scenario, threads: usize) -> RunSpec<'_> {
@@ -20,14 +26,77 @@ fn spec(s: &Scenario, threads: usize) -> RunSpec<'_> {
     }
 }
 
+/// Trials per scenario for the snapshots: one trial's figures are mostly that trial's noise
+/// (its odometry drift, its detections); twenty make a change of method show.
+const SNAPSHOT_TRIALS: u32 = 20;
+
+/// The report of every oracle scenario over [`SNAPSHOT_TRIALS`], computed once for the tests
+/// that read them. (The rendered scenarios have their own test, below, run once.)
+fn reports() -> &'static BTreeMap<&'static str, Report> {
+    static REPORTS: OnceLock<BTreeMap<&'static str, Report>> = OnceLock::new();
+    REPORTS.get_or_init(|| {
+        BUILT_IN
+            .iter()
+            .filter(|(n, _)| !n.ends_with("-rendered"))
+            .map(|(name, _)| {
+                let s = Scenario::load(name).unwrap();
+                let spec = RunSpec {
+                    trials: SNAPSHOT_TRIALS,
+                    ..spec(&s, 2)
+                };
+                (*name, run(&spec).unwrap().0)
+            })
+            .collect()
+    })
+}
+
 #[test]
-fn every_built_in_scenario_matches_its_snapshot() {
-    // The rendered scenarios have their own test (below), run once.
-    for (name, _) in BUILT_IN.iter().filter(|(n, _)| !n.ends_with("-rendered")) {
-        let s = Scenario::load(name).unwrap();
-        let (report, _) = run(&spec(&s, 2)).unwrap();
+fn every_built_in_scenario_matches_its_snapshot_and_loses_no_vine_silently() {
+    for (name, report) in reports() {
         insta::assert_json_snapshot!(format!("scenario_{name}"), report.key_figures());
+        assert_eq!(report.vines_left_without_reason, 0, "{name}");
+        // Every vine is visited, or skipped with a reason, unless the operator stopped the
+        // mission (estop).
+        if *name != "estop" {
+            assert_eq!(
+                report.vines_visited + report.vines_skipped,
+                report.vines_total,
+                "{name}"
+            );
+        }
     }
+}
+
+/// Issue 12's bars: rows of real length in bounded memory, odometry slips and drift that the
+/// trunks correct.
+#[test]
+fn the_field_scenarios_meet_their_bars() {
+    let r = reports();
+    let long = &r["long-row"];
+    assert_eq!(long.trials, 20);
+    assert_eq!(long.vines_visited, long.vines_total, "long-row");
+    assert_eq!(long.false_waypoints, 0, "long-row");
+    assert_eq!(long.vines_left_without_reason, 0, "long-row");
+    let slip = &r["slip"];
+    assert!(
+        slip.vines_visited as f64 >= 0.98 * slip.vines_total as f64,
+        "slip: {} of {}",
+        slip.vines_visited,
+        slip.vines_total
+    );
+    assert_eq!(slip.false_waypoints, 0, "slip");
+    assert!(
+        slip.waypoint_error_m.mean.unwrap() <= 0.03,
+        "slip: {:?}",
+        slip.waypoint_error_m
+    );
+    let drift = &r["drift"];
+    assert_eq!(drift.vines_visited, drift.vines_total, "drift");
+    assert!(
+        drift.waypoint_error_m.mean.unwrap() <= 0.03,
+        "drift: {:?}",
+        drift.waypoint_error_m
+    );
 }
 
 #[test]
@@ -54,12 +123,16 @@ fn fault_scenarios_end_stopped_report_the_fault_and_lose_no_trunk() {
                 t.reasons
             );
             assert!(!t.faults.is_empty(), "{name}: the fault never fired");
-            // No trunk silently lost: the last status accounts for every confirmed trunk.
+            // No trunk silently lost: the last status counts the visits and skips the simulator
+            // saw (tasks done, skips reported), retired trunks included.
             let st = t.last_status.expect("a status was reported");
-            let confirmed = t.trunks.len() as u16;
+            let count = |f: fn(&Visit) -> bool| t.trunks.iter().filter(|tr| f(&tr.3)).count();
             assert_eq!(
-                st.visited + st.skipped + st.pending,
-                confirmed,
+                (st.visited as usize, st.skipped as usize),
+                (
+                    count(|v| *v == Visit::Visited),
+                    count(|v| matches!(v, Visit::Skipped(_)))
+                ),
                 "{name}: {st:?}"
             );
             // Every target vine that was not visited either got a skip reason or is still pending
@@ -87,26 +160,22 @@ fn the_report_is_byte_identical_on_one_and_two_threads() {
 
 #[test]
 fn the_paper_targets_hold() {
-    let robust = |name: &str| {
-        let s = Scenario::load(name).unwrap();
-        run(&spec(&s, 2)).unwrap().0
-    };
+    let r = reports();
     for name in ["hyqreal-lab", "field-row"] {
-        let r = robust(name);
         assert!(
-            r.waypoint_error_m.mean.unwrap() <= 0.03,
+            r[name].waypoint_error_m.mean.unwrap() <= 0.03,
             "{name}: {:?}",
-            r.waypoint_error_m
+            r[name].waypoint_error_m
         );
     }
-    let fog = robust("fog");
+    let fog = &r["fog"];
     assert!(
         fog.vines_visited as f64 >= 0.95 * fog.vines_total as f64,
         "fog: {} of {}",
         fog.vines_visited,
         fog.vines_total
     );
-    assert_eq!(robust("false-positives").false_waypoints, 0);
+    assert_eq!(r["false-positives"].false_waypoints, 0);
 }
 
 /// field-row-rendered reaches every vine (issue 5); fog-rendered at least nine in ten. The

@@ -22,6 +22,7 @@ use crate::scenario::{DetectorKind, FaultKind, Scenario};
 use crate::vplog::Recorder;
 use detector::{Detector, Oracle};
 use robot::Profile;
+use std::collections::BTreeMap;
 use vinepilot_core::cluster::{SkipReason, TrunkId, Visit};
 use vinepilot_core::mission::{Command, Event, Reason, StateId};
 use vinepilot_core::waypoint::Goal;
@@ -77,6 +78,9 @@ pub struct Walker {
     scale: f64,
     yaw_bias_per_m: f64,
     rng: Rng,
+    /// A slip in progress: control steps left, and the odometry's change per step (x, y
+    /// metres, yaw radians).
+    slip: Option<(u32, (f64, f64, f64))>,
 }
 
 impl Walker {
@@ -95,6 +99,7 @@ impl Walker {
             scale,
             yaw_bias_per_m,
             rng: own,
+            slip: None,
         }
     }
 
@@ -160,6 +165,22 @@ impl Walker {
             t.0 += dx;
             t.1 += dy;
         }
+    }
+
+    /// Starts a slip of the odometry estimate by `by` (x, y metres, yaw radians), spread evenly
+    /// over `steps` control steps. The robot stays put and the walking controller keeps its
+    /// goal in `odom`, so the robot walks off until the navigator corrects the goal.
+    fn start_slip(&mut self, by: (f64, f64, f64), steps: u32) {
+        let n = steps.max(1);
+        let k = f64::from(n);
+        self.slip = Some((n, (by.0 / k, by.1 / k, by.2 / k)));
+    }
+
+    /// One control step of a slip in progress.
+    fn slip_step(&mut self) {
+        let Some((left, d)) = self.slip else { return };
+        self.odom = (self.odom.0 + d.0, self.odom.1 + d.1, self.odom.2 + d.2);
+        self.slip = (left > 1).then_some((left - 1, d));
     }
 }
 
@@ -280,6 +301,10 @@ pub struct Trial {
     pub stopped: bool,
     /// What the segmenter found (the `render` detector only).
     pub render: Option<rendered::RenderStats>,
+    /// The navigator's counters at the end (refused observations, a full table, jumps).
+    pub navigator: vinepilot_core::mission::NavigatorStats,
+    /// The landmark correction's counters at the end (tracked, searched, recovered, refused).
+    pub correction: vinepilot_core::correction::CorrectionStats,
 }
 
 /// The result for one target vine.
@@ -297,6 +322,9 @@ pub struct VineResult {
     pub arrival_error_m: Option<f64>,
     /// Goal heading vs the true row heading, radians.
     pub yaw_error_rad: Option<f64>,
+    /// The mission declared this vine's row done (`RowDone`; not `NoRowFound`, not stopped
+    /// before the end): an unvisited vine without a skip reason was then lost silently.
+    pub row_done: bool,
 }
 
 /// The world-frame position of odometry point `p`, given the current true and odometry poses.
@@ -350,7 +378,13 @@ pub fn run_trial_recorded(
 ) -> Trial {
     let mut rng = Rng::new(seed);
     let truth = Truth::build(&scenario.world, &mut rng.fork());
-    let profile = Profile::of(scenario.robot);
+    let mut profile = Profile::of(scenario.robot);
+    if let Some(h) = scenario.odometry.heading_drift_rad_per_m {
+        profile.drift_yaw_per_m = h;
+    }
+    if let Some(k) = scenario.odometry.scale_drift {
+        profile.drift_scale = k;
+    }
     let mut nav = Fed {
         nav: Navigator::new(*cfg)
             .expect("the simulator's configuration is validated before trials run"),
@@ -395,9 +429,19 @@ pub fn run_trial_recorded(
         last_status: None,
         stopped: false,
         render: None,
+        navigator: Default::default(),
+        correction: Default::default(),
     };
     let mut goal_of: std::collections::BTreeMap<u32, GoalRecord> = Default::default();
     let mut arrival: std::collections::BTreeMap<u32, f64> = Default::default();
+    // What became of the trunks: the tasks the navigator marked done, the skips it reported,
+    // and every confirmed trunk as last seen (world position, spread), since trunks retire
+    // from the table as the robot walks on.
+    let mut visited: std::collections::BTreeSet<u32> = Default::default();
+    let mut skipped: std::collections::BTreeMap<u32, SkipReason> = Default::default();
+    let mut seen: std::collections::BTreeMap<u32, (f64, f64, f64)> = Default::default();
+    // How each aisle's row ended, in order (RowDone or NoRowFound).
+    let mut row_ends: Vec<Reason> = Vec::new();
     let mut pending_faults: Vec<_> = scenario.faults.clone();
     pending_faults.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     let mut blind_until = 0.0f64;
@@ -423,7 +467,7 @@ pub fn run_trial_recorded(
                         let trunk = nav
                             .table()
                             .get(id)
-                            .map(|t| t.position())
+                            .map(|t| nav.correction().to_odom(t.position()))
                             .unwrap_or_default();
                         let tw = odom_to_world(
                             (trunk.x as f64, trunk.y as f64),
@@ -461,6 +505,12 @@ pub fn run_trial_recorded(
                     out.last_status = Some(s);
                     if let Some(r) = s.reason {
                         out.reasons.push(describe(r));
+                        if let Reason::Skipped { trunk, why } = r {
+                            skipped.insert(trunk.0, why);
+                        }
+                        if matches!(r, Reason::RowDone | Reason::NoRowFound) {
+                            row_ends.push(r);
+                        }
                     }
                 }
             }
@@ -505,13 +555,18 @@ pub fn run_trial_recorded(
             let f = pending_faults.remove(0);
             out.faults.push((f.kind, secs));
             match f.kind {
-                FaultKind::CameraLoss => blind_until = secs + f.duration_s,
+                FaultKind::CameraLoss => blind_until = secs + f.duration(),
                 FaultKind::GoalFailure => walker.failing += f.count,
                 FaultKind::TaskFailure => tool.failing += f.count,
                 FaultKind::OdometryJump => walker.jump(0.0, f.jump_m),
+                FaultKind::Slip => walker.start_slip(
+                    (f.dx_m, f.dy_m, f.dyaw_rad),
+                    (f.duration() * 1000.0 / STEP_MS as f64).round() as u32,
+                ),
                 FaultKind::Estop => cmds.extend_from_slice(nav.step(t, &Event::EStop)),
             }
         }
+        walker.slip_step();
         detector.set_blind(secs < blind_until);
 
         cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
@@ -538,8 +593,17 @@ pub fn run_trial_recorded(
             Ok(MotionStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::GoalFailed)),
             _ => {}
         }
+        let task = tool.running.map(|(id, _)| id);
         match tool.status() {
-            Ok(TaskStatus::Done) => cmds.extend_from_slice(nav.step(t, &Event::TaskDone)),
+            Ok(TaskStatus::Done) => {
+                cmds.extend_from_slice(nav.step(t, &Event::TaskDone));
+                // The trunk is at the robot, so still in the table: did the navigator take it?
+                if let Some(id) = task
+                    && nav.table().get(id).map(|t| t.visit()) == Some(Visit::Visited)
+                {
+                    visited.insert(id.0);
+                }
+            }
             Ok(TaskStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::TaskFailed)),
             _ => {}
         }
@@ -548,25 +612,41 @@ pub fn run_trial_recorded(
         if k % (500 / STEP_MS) == 0 {
             out.path_true.push((walker.truth.0, walker.truth.1));
             out.path_odom.push((walker.odom.0, walker.odom.1));
+            note_trunks(&nav, &walker, &mut seen);
         }
     }
+    note_trunks(&nav, &walker, &mut seen);
     out.sim_s = t.as_micros() as f64 / 1e6;
     out.stopped = walker.target.is_none() && tool.running.is_none();
     out.final_state = nav.state();
     out.render = rendered.as_ref().map(|r| r.stats);
+    out.navigator = nav.stats();
+    out.correction = *nav.correction().stats();
 
     // Score: every target vine, by the trunks matched to it.
-    let table = nav.table();
-    let trunk_world =
-        |p: Point2| odom_to_world((p.x as f64, p.y as f64), walker.truth, walker.odom);
-    for tr in table.confirmed() {
-        let w = trunk_world(tr.position());
-        out.trunks
-            .push((w.0, w.1, tr.spread_m() as f64, tr.visit()));
+    let visit_of = |id: u32| {
+        if visited.contains(&id) {
+            Visit::Visited
+        } else if let Some(why) = skipped.get(&id) {
+            Visit::Skipped(*why)
+        } else {
+            Visit::Pending
+        }
+    };
+    for (id, &(x, y, spread)) in &seen {
+        out.trunks.push((x, y, spread, visit_of(*id)));
     }
     if let Some(r) = nav.row() {
-        let o = trunk_world(r.primary.origin);
-        out.row = Some((o, (r.primary.dir.0 as f64, r.primary.dir.1 as f64)));
+        let c = nav.correction();
+        let o = c.to_odom(r.primary.origin);
+        let o = odom_to_world((o.x as f64, o.y as f64), walker.truth, walker.odom);
+        let (dx, dy) = (
+            r.primary.dir.0 as f64 + r.primary.origin.x as f64,
+            r.primary.dir.1 as f64 + r.primary.origin.y as f64,
+        );
+        let tip = c.to_odom(Point2::new(dx as f32, dy as f32));
+        let tip = odom_to_world((tip.x as f64, tip.y as f64), walker.truth, walker.odom);
+        out.row = Some((o, (tip.0 - o.0, tip.1 - o.1)));
     }
     out.false_waypoints = goal_of.values().filter(|g| g.vine.is_none()).count() as u32;
     out.goals = goal_of.values().cloned().collect();
@@ -579,6 +659,12 @@ pub fn run_trial_recorded(
             waypoint_error_m: None,
             arrival_error_m: None,
             yaw_error_rad: None,
+            row_done: truth
+                .aisles
+                .iter()
+                .position(|a| Some(a.row) == vine.row)
+                .and_then(|i| row_ends.get(i))
+                == Some(&Reason::RowDone),
         };
         for g in goal_of.values().filter(|g| g.vine == Some(vi)) {
             res.waypoint_error_m
@@ -586,14 +672,25 @@ pub fn run_trial_recorded(
             res.yaw_error_rad.get_or_insert(
                 (vinepilot_core::geometry::wrap_angle((g.goal.2 - ideal.2) as f32) as f64).abs(),
             );
-            match table.get(TrunkId(g.trunk)).map(|t| t.visit()) {
-                Some(Visit::Visited) => {
+            match visit_of(g.trunk) {
+                Visit::Visited => {
                     res.visited = true;
                     res.arrival_error_m = arrival.get(&g.trunk).copied();
                 }
-                Some(Visit::Skipped(why)) => res.skip = Some(why),
-                _ => {}
+                Visit::Skipped(why) => res.skip = Some(why),
+                Visit::Pending => {}
             }
+        }
+        // A trunk skipped without ever being a goal (a vine passed) still names its vine.
+        if res.skip.is_none() {
+            res.skip = skipped
+                .iter()
+                .filter(|(id, _)| !goal_of.contains_key(id))
+                .find(|(id, _)| {
+                    seen.get(id)
+                        .is_some_and(|&(x, y, _)| nearest_target(&truth, (x, y), gate) == Some(vi))
+                })
+                .map(|(_, why)| *why);
         }
         if res.visited {
             res.skip = None;
@@ -601,6 +698,17 @@ pub fn run_trial_recorded(
         out.vines.push(res);
     }
     out
+}
+
+/// Records every confirmed trunk of the navigator's table in the world frame (its latest
+/// position and spread), so trunks that retire later are still drawn and scored.
+fn note_trunks(nav: &Navigator, walker: &Walker, seen: &mut BTreeMap<u32, (f64, f64, f64)>) {
+    let c = nav.correction();
+    for tr in nav.table().confirmed() {
+        let p = c.to_odom(tr.position());
+        let w = odom_to_world((p.x as f64, p.y as f64), walker.truth, walker.odom);
+        seen.insert(tr.id().0, (w.0, w.1, tr.spread_m() as f64));
+    }
 }
 
 /// The target vine nearest to world point `p` within `gate` metres.

@@ -1,6 +1,8 @@
 //! Worked examples of Algorithm 1 and eq. (1).
 use super::*;
-use crate::config::Config;
+use crate::config::{ClusterConfig, Config};
+use crate::geometry::Point2;
+use crate::time::Instant;
 
 fn obs(x: f32, y: f32, ms: u64) -> Observation {
     Observation::new(x, y, Instant::from_millis(ms), 1.0)
@@ -227,18 +229,6 @@ fn trunk_ids_display_with_padding() {
 }
 
 #[test]
-fn remap_moves_every_trunk_and_ignores_non_finite_results() {
-    let mut t = robust();
-    t.observe(&obs(1.0, 2.0, 0)).unwrap();
-    t.observe(&obs(3.0, 2.0, 0)).unwrap();
-    t.remap(|p| Point2::new(p.x + 0.5, p.y - 1.0));
-    assert_eq!(t.get(TrunkId(0)).unwrap().position(), Point2::new(1.5, 1.0));
-    assert_eq!(t.get(TrunkId(1)).unwrap().position(), Point2::new(3.5, 1.0));
-    t.remap(|_| Point2::new(f32::NAN, 0.0));
-    assert_eq!(t.get(TrunkId(0)).unwrap().position(), Point2::new(1.5, 1.0));
-}
-
-#[test]
 fn weak_detections_are_ignored_by_the_robust_table_only() {
     let mut r = robust();
     assert_eq!(
@@ -279,4 +269,115 @@ fn a_capped_memory_follows_a_moving_trunk() {
         (p.get(TrunkId(0)).unwrap().position().x - 0.01).abs() < 1e-6,
         "the paper's exact mean"
     );
+}
+
+/// Three observations of each point: every one a confirmed trunk.
+fn confirmed_row(t: &mut TrunkTable<8>, xs: &[f32], y: f32) {
+    for (k, x) in xs.iter().enumerate() {
+        for i in 0..3 {
+            t.observe(&obs(*x, y, 10 * k as u64 + i)).unwrap();
+        }
+    }
+}
+
+fn frontier_at(x: f32) -> Frontier {
+    Frontier {
+        point: Point2::new(x, 0.0),
+        dir: (1.0, 0.0),
+    }
+}
+
+#[test]
+fn retired_trunks_leave_and_their_resightings_are_absorbed_not_reopened() {
+    for mut t in [paper(), robust()] {
+        confirmed_row(&mut t, &[0.0, 0.8, 1.6, 2.4], 1.0);
+        t.mark_visited(TrunkId(0)).unwrap();
+        t.mark_skipped(TrunkId(1), SkipReason::GoalFailed).unwrap();
+        // Behind x = 2.0: trunks 0, 1 (done) and 2 (pending, kept by the caller's rule).
+        let keep = |tr: &Trunk| tr.visit() == Visit::Pending;
+        assert_eq!(t.retire_behind(frontier_at(2.0), keep), 2);
+        assert_eq!(t.len(), 2);
+        assert!(t.get(TrunkId(0)).is_none() && t.get(TrunkId(2)).is_some());
+        let s = *t.retired().stats();
+        assert_eq!((s.retired, s.visited, s.skipped, s.pending), (2, 1, 1, 0));
+        // A re-sighting of trunk 0, and one of trunk 1 that noise puts ahead of a frontier
+        // drawn behind it (the ring catches it): absorbed, never a new trunk.
+        assert_eq!(t.observe(&obs(0.02, 1.01, 100)), Ok(Association::Retired));
+        let opened = t.stats().opened;
+        assert_eq!(t.observe(&obs(0.85, 0.95, 101)), Ok(Association::Retired));
+        assert_eq!(t.stats().opened, opened);
+        assert_eq!(t.retired().stats().absorbed, 2);
+        // Something new ahead of the frontier opens as usual.
+        assert!(matches!(
+            t.observe(&obs(3.2, 1.0, 102)),
+            Ok(Association::Opened { .. })
+        ));
+    }
+}
+
+#[test]
+fn the_frontier_only_moves_forward_and_a_new_row_forgets_it() {
+    let mut t = robust();
+    confirmed_row(&mut t, &[0.0], 1.0);
+    t.mark_visited(TrunkId(0)).unwrap();
+    t.retire_behind(frontier_at(3.0), |_| false);
+    t.retire_behind(frontier_at(1.0), |_| false);
+    assert_eq!(t.retired().frontier().unwrap().point.x, 3.0, "never back");
+    assert_eq!(t.observe(&obs(2.5, -5.0, 50)), Ok(Association::Retired));
+    t.forget_retired();
+    assert!(t.retired().frontier().is_none() && t.retired().recent().next().is_none());
+    assert!(matches!(
+        t.observe(&obs(2.5, -5.0, 51)),
+        Ok(Association::Opened { .. })
+    ));
+    assert_eq!(t.retired().stats().retired, 1, "counters survive a new row");
+}
+
+#[test]
+fn an_invalid_frontier_retires_nothing() {
+    let mut t = robust();
+    confirmed_row(&mut t, &[0.0, 0.8], 1.0);
+    for bad in [
+        Frontier {
+            point: Point2::new(f32::NAN, 0.0),
+            dir: (1.0, 0.0),
+        },
+        Frontier {
+            point: Point2::new(5.0, 0.0),
+            dir: (0.0, 0.0),
+        },
+        Frontier {
+            point: Point2::new(5.0, 0.0),
+            dir: (3.0, 4.0),
+        },
+    ] {
+        assert_eq!(t.retire_behind(bad, |_| false), 0, "{bad:?}");
+    }
+    assert_eq!(t.len(), 2);
+    assert!(t.retired().frontier().is_none());
+}
+
+#[test]
+fn a_long_row_runs_in_a_small_table_when_trunks_retire() {
+    // 200 vines 0.8 m apart, seen three times each, in a table of 8: retiring what lies 2 m
+    // behind the newest vine keeps the table from filling, and nothing is refused.
+    let cfg = ClusterConfig {
+        ..Config::robust().cluster
+    };
+    let mut t = TrunkTable::<8>::new(cfg);
+    for k in 0..200u64 {
+        let x = 0.8 * k as f32;
+        for i in 0..3 {
+            t.observe(&obs(x, 1.0, 10 * k + i)).unwrap();
+        }
+        let done: heapless::Vec<TrunkId, 8> = t.iter().map(|tr| tr.id()).collect();
+        for id in done {
+            t.mark_visited(id).unwrap();
+        }
+        t.retire_behind(frontier_at(x - 2.0), |_| false);
+        assert!(t.len() <= 4, "{} trunks at vine {k}", t.len());
+    }
+    assert_eq!(t.stats().rejected_full, 0);
+    assert_eq!(t.stats().opened, 200);
+    assert_eq!(t.retired().stats().visited, 197);
 }

@@ -12,9 +12,23 @@
 /// Capacity of the trunk table (paper, Algorithm 1's list of averaged poses), trunks.
 ///
 /// Invariant: the table never holds more; a full table evicts its stalest tentative trunk or
-/// rejects the observation (see [`crate::cluster`]). 64 covers one side of a 50 m row at
-/// 0.8 m spacing plus distractors.
+/// rejects the observation (see [`crate::cluster`]). Trunks retire from the table once the
+/// robot is done with them and has left them `cluster.retire_behind_m` behind, so the table
+/// holds only the stretch of row around the robot: both sides from `retire_behind_m` behind
+/// to the camera's range ahead (2 m + 6 m at 0.8 m spacing: about 20 trunks, plus posts and
+/// clutter), whatever the row's length.
 pub const TRUNK_CAPACITY: usize = 64;
+
+/// Retired confirmed trunks whose positions the table keeps, positions (8 bytes each): a
+/// re-sighting near one is absorbed even if noise puts it just ahead of the retirement
+/// frontier (see [`crate::cluster`]). Older ones are overwritten; behind the frontier, the
+/// frontier alone absorbs.
+pub const RETIRED_CAPACITY: usize = 16;
+
+/// Most observations of one frame the landmark correction uses, observations (the first ones
+/// of the batch that pass the score gate; the rest are still clustered). Its buffers live on
+/// the stack (16 bytes each).
+pub const CORRECTION_SAMPLES: usize = 32;
 
 /// Most depth samples the robust depth estimate takes the median of, samples.
 ///
@@ -25,8 +39,8 @@ pub const MAX_MEDIAN_SAMPLES: usize = 256;
 use crate::time::Duration;
 
 /// Capacity of the mission's command queue, commands per step. A step emits at most stop,
-/// abort, go-to, scan and one status per reason (at most four reasons), so 8; overflow is
-/// counted, never a panic.
+/// abort, go-to, scan and one status per reason (at most `REASON_CAPACITY` = 6 reasons), so
+/// 10; overflow is counted, never a panic.
 pub const COMMAND_CAPACITY: usize = 10;
 
 /// Which variant of an algorithm to run.
@@ -88,13 +102,15 @@ pub struct ClusterConfig {
     /// Gate radius, metres: an observation this close to a trunk belongs to it. Must stay well
     /// under half the vine spacing (0.8 m in the paper's set-up). > 0.
     pub gate_radius_m: f32,
-    /// A trunk is confirmed once it has *more than* this many observations (paper: "> 2").
+    /// A trunk is confirmed once it has *more than* this much evidence, observations each
+    /// counted with its range weight (`range_weight_m`; paper: "> 2" observations).
     pub confirm_hits: u32,
-    /// The most observations a trunk's mean remembers: eq. (1) runs with `a` capped at this,
-    /// so past it the mean becomes an exponential moving average with weight 1/(cap + 1) for
-    /// the newest observation. The paper's exact mean is `u32::MAX`; the robust preset uses 8,
-    /// so that odometry drift between the first sighting of a trunk (far ahead) and the last
-    /// (close by) does not bias its estimate. ≥ 1.
+    /// The most observations a trunk's mean remembers: past this many, eq. (1) runs with `a`
+    /// capped at the average weight times this, so the mean becomes an exponential moving
+    /// average in which the newest observation of weight 1 counts 1/(cap + 1). The paper's
+    /// exact mean is `u32::MAX`; the robust preset uses 8, so that odometry drift between the
+    /// first sighting of a trunk (far ahead) and the last (close by) does not bias its
+    /// estimate. ≥ 1.
     pub memory_hits: u32,
     /// Observations whose detector score is below this are ignored (and counted), 0–1. The
     /// paper keeps every detection (0); the robust preset drops weak ones (0.5), assuming the
@@ -104,6 +120,83 @@ pub struct ClusterConfig {
     /// The robust preset uses the gate radius: duplicates that drift within each other's gate
     /// (which an observation between them would then fall into) become one trunk.
     pub merge_radius_m: f32,
+    /// Both methods (bounded memory, not in the paper): a trunk the robot is done with (visited
+    /// or skipped; every trunk off the visited row line) retires from the table once it lies
+    /// more than this behind the robot along the row, metres (> 0; 2 m: out of a forward
+    /// camera's view, and well past `waypoint.behind_tolerance_m`).
+    pub retire_behind_m: f32,
+    /// Observations farther than this from the robot count less, metres (> 0): each is weighed
+    /// `1 / (1 + (r / range_weight_m)⁴)` in its trunk's mean, spread and evidence (a trunk is
+    /// confirmed once its evidence exceeds `confirm_hits`) and in the landmark correction's fit,
+    /// because depth error grows with range². The paper counts every observation 1
+    /// (`f32::MAX`); the robust preset uses 4 m, so a trunk seen only at 6 m needs about six
+    /// times the sightings of one seen at 2 m, and a few far, noisy detections no longer make a
+    /// trunk of their own between two vines.
+    pub range_weight_m: f32,
+}
+
+impl ClusterConfig {
+    /// The weight of an observation `range_m` metres from the robot, `1 / (1 + (range_m /
+    /// range_weight_m)⁴)`: 0–1, exactly 1 for the paper's `f32::MAX` and any finite range,
+    /// never 0 (a non-finite range weighs the least).
+    pub fn weight(&self, range_m: f32) -> f32 {
+        let r = range_m / self.range_weight_m;
+        let r2 = r * r;
+        let w = 1.0 / (1.0 + r2 * r2);
+        if w.is_finite() {
+            w.max(f32::MIN_POSITIVE)
+        } else {
+            f32::MIN_POSITIVE
+        }
+    }
+}
+
+/// Landmark correction of the odometry (not in the paper; see `crate::correction`): the
+/// observations that associate with confirmed trunks give a rigid 2-D `odom → row` correction.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct CorrectionConfig {
+    /// `Paper`: none; the odometry is trusted, as in the paper (only a detected odometry jump
+    /// moves the correction). `Robust`: every frame corrects it.
+    pub method: Method,
+    /// An observation within this of a confirmed trunk is associated with it for the
+    /// correction, metres (> 0; the cluster gate, 0.25 m, under half the vine spacing).
+    pub gate_m: f32,
+    /// When too few observations associate within the gate (a slip the jump detector did not
+    /// see), offsets up to this long are searched, metres (≥ `gate_m`; 1 m covers a 0.6 m
+    /// sideways slip with up to half a vine spacing along the row).
+    pub search_m: f32,
+    /// An association whose residual after the fit is under this is an inlier, metres (> 0).
+    pub inlier_m: f32,
+    /// Fewest inliers a correction rests on, observations (≥ 2).
+    pub min_inliers: u32,
+    /// A confirmed trunk anchors the correction once its evidence (observations, weighed by
+    /// range as in `cluster.range_weight_m`) reaches this (≥ 0): a trunk just confirmed from a
+    /// few sightings is not yet a landmark to correct the odometry by.
+    pub min_evidence: f32,
+    /// Share of a tracked frame's fit that is applied while the fit is within the noise (under
+    /// three standard errors, or under `track_min_m`), 0–1: the rest waits for the next frames,
+    /// which averages the observation noise. A fit well beyond the noise is applied whole, and
+    /// so is an offset found by the search.
+    pub gain: f32,
+    /// A tracked fit beyond the noise is applied whole only if its shift, or its turn times
+    /// the observations' spread, is at least this long, metres (≥ 0): smaller ones are the
+    /// perception's own inconsistency (a depth bias that changes with range looks like an
+    /// odometry error to any landmark method) and get only `gain`.
+    pub track_min_m: f32,
+    /// Largest heading change one frame applies, radians (> 0).
+    pub max_yaw_rad: f32,
+    /// Fit, beside the correction, a common radial offset per frame (every observation moved
+    /// toward or away from the robot by the same length, under a prior of a few centimetres)
+    /// and leave it out of the correction. A trunk's depth is measured on its near surface,
+    /// and perception misplaces it by a range-dependent few centimetres; seen from the next
+    /// viewpoint, that looks like an odometry error to any landmark method. The offset takes
+    /// it up instead. `false`: a plain rigid (Procrustes) fit.
+    pub radial_bias: bool,
+    /// The fit turns the heading only when the associated observations spread at least this
+    /// far about their centroid (RMS), metres (> 0): a few trunks close together fix the
+    /// shift but not the turn.
+    pub yaw_spread_m: f32,
 }
 
 /// Row estimation (paper, eq. (2) and Section III-A, Fig. 4).
@@ -195,6 +288,23 @@ pub struct MissionConfig {
     pub max_yaw_rate_rps: f32,
 }
 
+impl CorrectionConfig {
+    /// The robust preset's correction.
+    pub const ROBUST: CorrectionConfig = CorrectionConfig {
+        method: Method::Robust,
+        gate_m: 0.25,
+        search_m: 1.0,
+        inlier_m: 0.1,
+        min_inliers: 3,
+        min_evidence: 6.0,
+        gain: 0.05,
+        track_min_m: 0.05,
+        max_yaw_rad: 0.05,
+        radial_bias: true,
+        yaw_spread_m: 0.5,
+    };
+}
+
 impl MissionConfig {
     /// Defaults for a quadruped walking at under 1 m/s with a 15–30 Hz camera.
     pub const DEFAULT: MissionConfig = MissionConfig {
@@ -229,6 +339,8 @@ pub struct Config {
     pub waypoint: WaypointConfig,
     /// Mission and failsafes.
     pub mission: MissionConfig,
+    /// Landmark correction of the odometry.
+    pub correction: CorrectionConfig,
 }
 
 /// A configuration value that cannot work; names the offending field.
@@ -254,214 +366,8 @@ impl Default for Config {
     }
 }
 
-impl Config {
-    /// The paper's algorithms as written (Algorithms 1 and 2, eq. (2)), with the paper's
-    /// numbers where it gives them (`nPixels = 2`, confirmation after more than 2 hits) and
-    /// documented choices where it does not.
-    pub const fn paper() -> Self {
-        Self {
-            depth: DepthConfig {
-                method: Method::Paper,
-                n_pixels: 2,
-                max_half_window_px: u32::MAX,
-                min_support_px: 1,
-                range: DepthRange {
-                    min_m: 0.0,
-                    max_m: f32::MAX,
-                },
-            },
-            cluster: ClusterConfig {
-                method: Method::Paper,
-                gate_radius_m: 0.25,
-                confirm_hits: 2,
-                memory_hits: u32::MAX,
-                min_quality: 0.0,
-                merge_radius_m: 0.0,
-            },
-            row: RowConfig {
-                method: Method::Paper,
-                epsilon_m2: 0.05,
-                inlier_m: 0.15,
-                min_trunks: 2,
-                parallel_tol_rad: 0.2,
-                min_row_spacing_m: 1.2,
-                local_window_m: f32::MAX,
-            },
-            waypoint: WaypointConfig {
-                offset_d_m: 0.9,
-                along_offset_m: 0.0,
-                behind_tolerance_m: 0.3,
-            },
-            mission: MissionConfig::DEFAULT,
-        }
-    }
-
-    /// Our improved variants: mask-median depth within the sensor's range, nearest-trunk
-    /// association with merging, and a total-least-squares row re-estimated locally.
-    pub const fn robust() -> Self {
-        Self {
-            depth: DepthConfig {
-                method: Method::Robust,
-                n_pixels: 2,
-                max_half_window_px: 40,
-                min_support_px: 4,
-                range: DepthRange {
-                    min_m: 0.2,
-                    max_m: 15.0,
-                },
-            },
-            cluster: ClusterConfig {
-                method: Method::Robust,
-                gate_radius_m: 0.25,
-                confirm_hits: 2,
-                memory_hits: 8,
-                min_quality: 0.5,
-                merge_radius_m: 0.25,
-            },
-            row: RowConfig {
-                method: Method::Robust,
-                epsilon_m2: 0.05,
-                inlier_m: 0.15,
-                min_trunks: 3,
-                parallel_tol_rad: 0.2,
-                min_row_spacing_m: 1.2,
-                local_window_m: 6.0,
-            },
-            waypoint: WaypointConfig {
-                offset_d_m: 0.9,
-                along_offset_m: 0.0,
-                behind_tolerance_m: 0.3,
-            },
-            mission: MissionConfig::DEFAULT,
-        }
-    }
-
-    /// Checks every field; the first bad one is returned.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        fn check(ok: bool, field: &'static str, expected: &'static str) -> Result<(), ConfigError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError { field, expected })
-            }
-        }
-        let pos = |v: f32| v.is_finite() && v > 0.0;
-        let nonneg = |v: f32| v.is_finite() && v >= 0.0;
-        let d = &self.depth;
-        check(d.n_pixels >= 1, "depth.n_pixels", "at least 1 pixel")?;
-        check(
-            d.max_half_window_px >= 1,
-            "depth.max_half_window_px",
-            "at least 1 pixel",
-        )?;
-        check(
-            d.min_support_px >= 1,
-            "depth.min_support_px",
-            "at least 1 pixel",
-        )?;
-        check(
-            nonneg(d.range.min_m),
-            "depth.range.min_m",
-            "finite and >= 0 m",
-        )?;
-        check(
-            !d.range.max_m.is_nan() && d.range.max_m > d.range.min_m,
-            "depth.range.max_m",
-            "greater than depth.range.min_m",
-        )?;
-        let c = &self.cluster;
-        check(
-            pos(c.gate_radius_m),
-            "cluster.gate_radius_m",
-            "finite and > 0 m",
-        )?;
-        check(
-            nonneg(c.merge_radius_m),
-            "cluster.merge_radius_m",
-            "finite and >= 0 m",
-        )?;
-        check(
-            c.confirm_hits < u32::MAX,
-            "cluster.confirm_hits",
-            "less than u32::MAX",
-        )?;
-        let r = &self.row;
-        check(pos(r.epsilon_m2), "row.epsilon_m2", "finite and > 0 m^2")?;
-        check(pos(r.inlier_m), "row.inlier_m", "finite and > 0 m")?;
-        check(r.min_trunks >= 2, "row.min_trunks", "at least 2 trunks")?;
-        check(
-            r.parallel_tol_rad.is_finite()
-                && r.parallel_tol_rad > 0.0
-                && r.parallel_tol_rad < core::f32::consts::FRAC_PI_2,
-            "row.parallel_tol_rad",
-            "in (0, pi/2) rad",
-        )?;
-        check(
-            !r.local_window_m.is_nan() && r.local_window_m > 0.0,
-            "row.local_window_m",
-            "> 0 m",
-        )?;
-        let w = &self.waypoint;
-        check(pos(w.offset_d_m), "waypoint.offset_d_m", "finite and > 0 m")?;
-        check(
-            w.along_offset_m.is_finite(),
-            "waypoint.along_offset_m",
-            "finite (m)",
-        )?;
-        check(
-            nonneg(w.behind_tolerance_m),
-            "waypoint.behind_tolerance_m",
-            "finite and >= 0 m",
-        )?;
-        Ok(())
-    }
-}
+mod presets;
+mod validate;
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn presets_are_valid_and_differ_in_method() {
-        assert_eq!(Config::paper().validate(), Ok(()));
-        assert_eq!(Config::robust().validate(), Ok(()));
-        assert_eq!(Config::default(), Config::robust());
-        let p = Config::paper();
-        assert_eq!(p.depth.method, Method::Paper);
-        assert_eq!(p.cluster.method, Method::Paper);
-        assert_eq!(p.row.method, Method::Paper);
-        assert_eq!(p.depth.n_pixels, 2, "paper: nPixels = 2");
-        assert_eq!(p.cluster.confirm_hits, 2, "paper: confirmed after > 2 hits");
-    }
-
-    #[test]
-    fn bad_values_name_their_field() {
-        let mut c = Config::robust();
-        c.cluster.gate_radius_m = -1.0;
-        assert_eq!(c.validate().unwrap_err().field, "cluster.gate_radius_m");
-        c = Config::robust();
-        c.row.epsilon_m2 = f32::NAN;
-        assert_eq!(c.validate().unwrap_err().field, "row.epsilon_m2");
-        c = Config::robust();
-        c.depth.range.max_m = 0.1;
-        assert_eq!(c.validate().unwrap_err().field, "depth.range.max_m");
-        c = Config::robust();
-        c.depth.n_pixels = 0;
-        assert_eq!(c.validate().unwrap_err().field, "depth.n_pixels");
-        c = Config::robust();
-        c.row.min_trunks = 1;
-        assert_eq!(c.validate().unwrap_err().field, "row.min_trunks");
-        c = Config::robust();
-        c.waypoint.offset_d_m = 0.0;
-        assert_eq!(c.validate().unwrap_err().field, "waypoint.offset_d_m");
-    }
-
-    #[test]
-    fn depth_range_rejects_invalid_returns() {
-        let r = Config::robust().depth.range;
-        assert!(r.accepts(1.0));
-        assert!(!r.accepts(0.0) && !r.accepts(f32::NAN) && !r.accepts(0.1) && !r.accepts(20.0));
-        let p = Config::paper().depth.range;
-        assert!(p.accepts(1e-3) && p.accepts(1e6) && !p.accepts(0.0) && !p.accepts(f32::INFINITY));
-    }
-}
+mod tests;
