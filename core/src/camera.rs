@@ -42,6 +42,8 @@ impl core::fmt::Display for CameraError {
     }
 }
 
+impl core::error::Error for CameraError {}
+
 /// Pinhole intrinsics of an image of `width` × `height` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]

@@ -65,6 +65,8 @@ impl core::fmt::Display for DepthError {
     }
 }
 
+impl core::error::Error for DepthError {}
+
 #[derive(Clone, Copy, Debug)]
 enum Samples<'a> {
     Metres(&'a [f32]),

@@ -15,11 +15,7 @@
 use crate::depth::PixelRect;
 use heapless::Vec;
 
-/// Most instances one mask yields.
-pub const MAX_INSTANCES: usize = 16;
-/// Most provisional labels of the first pass (a mask with more separate fragments is refused
-/// with [`InstanceError::TooFragmented`]; threshold or downsample it).
-pub const MAX_PROVISIONAL: usize = 1024;
+pub use crate::config::{MAX_INSTANCES, MAX_PROVISIONAL};
 
 /// One trunk instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,6 +52,8 @@ impl core::fmt::Display for InstanceError {
         })
     }
 }
+
+impl core::error::Error for InstanceError {}
 
 /// The instances of a mask, and how many were dropped for the capacity.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -18,6 +18,10 @@
 //! Waypoint Generation for Autonomous Vineyard Navigation with Quadruped Robots* (VINUM
 //! project), Section III; each module names the algorithm or equation it implements.
 //!
+//! `DESIGN.md`, which the module docs cite by section and step, is the project's design
+//! document. It is kept with the paper in the project's shared documents, outside this
+//! repository; `docs/architecture.md` here shows the crates and the data flow it describes.
+//!
 //! ## Layers (DESIGN.md, "Data flow for one camera frame")
 //!
 //! 1. [`camera`] and [`depth`]: a trunk pixel and a depth image give a point in the camera

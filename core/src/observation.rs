@@ -86,6 +86,8 @@ impl core::fmt::Display for ObserveError {
     }
 }
 
+impl core::error::Error for ObserveError {}
+
 impl From<DepthError> for ObserveError {
     fn from(e: DepthError) -> Self {
         Self::Depth(e)

@@ -139,6 +139,8 @@ impl core::fmt::Display for RowError {
     }
 }
 
+impl core::error::Error for RowError {}
+
 type Points<const N: usize> = Vec<(TrunkId, Point2), N>;
 
 fn confirmed_points<const N: usize>(table: &TrunkTable<N>) -> Points<N> {

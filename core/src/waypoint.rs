@@ -73,6 +73,8 @@ impl core::fmt::Display for WaypointError {
     }
 }
 
+impl core::error::Error for WaypointError {}
+
 /// The goal pose abreast of a trunk at `trunk` on `line`, on `side` of it: `offset_d_m`
 /// along the row's normal, `along_offset_m` along the row, heading the row's yaw.
 /// Returns the pose and its quaternion `[x, y, z, w]`.

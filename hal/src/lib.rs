@@ -72,6 +72,8 @@ impl core::fmt::Display for ErrorKind {
     }
 }
 
+impl core::error::Error for ErrorKind {}
+
 /// A hardware error: any type, as long as it says its [`ErrorKind`].
 pub trait Error: core::fmt::Debug {
     /// The kind of failure.

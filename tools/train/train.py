@@ -5,9 +5,9 @@ One command, reproducible (fixed seeds, deterministic CPU kernels):
 
     pip install torch onnx numpy pillow      # development only; never needed by CI or users
     python3 tools/train/train.py --data ../shared/datasets/vine-trunk-thumbnails \
-        --out targets/host/models
+        --out targets/perception/models
 
-(the shipped model's exact options are in `targets/host/models/README.md`, the model card).
+(the shipped model's exact options are in `targets/perception/models/README.md`, the model card).
 
 Trains on the real `train` split plus synthetic vineyard scenes rendered by vinepilot's own
 renderer (`vinepilot render-scenes`: posts, wires, drip pipe, canopy, cast shadows, fog, motion

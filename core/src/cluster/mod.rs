@@ -100,6 +100,8 @@ impl core::fmt::Display for ClusterError {
     }
 }
 
+impl core::error::Error for ClusterError {}
+
 /// Counters of a table's life, for status reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]

@@ -43,6 +43,32 @@ use crate::time::Duration;
 /// 10; overflow is counted, never a panic.
 pub const COMMAND_CAPACITY: usize = 10;
 
+/// Reasons one mission step can record, reasons: the frame's (a vine passed, a full table),
+/// the event's, and one per failsafe round.
+pub const REASON_CAPACITY: usize = 6;
+
+/// State entries and exits one mission step can record, entries.
+pub const TRACE_CAPACITY: usize = 16;
+
+/// Most trunk instances one segmentation mask yields, instances.
+pub const MAX_INSTANCES: usize = 16;
+
+/// Most provisional labels of the instance extraction's first pass, labels (a mask with more
+/// separate fragments is refused with `InstanceError::TooFragmented`; threshold or
+/// downsample it).
+pub const MAX_PROVISIONAL: usize = 1024;
+
+/// Most observations one wire event carries (one camera frame's trunks; a frame sees at most
+/// a few dozen trunks in range), observations.
+pub const BATCH_CAPACITY: usize = 32;
+
+/// Largest decoded wire frame (version, sequence number, body and CRC), bytes.
+pub const MAX_PAYLOAD: usize = 1024;
+
+/// Largest encoded wire frame (COBS adds one byte per 254, plus one; then the delimiter),
+/// bytes.
+pub const MAX_FRAME: usize = MAX_PAYLOAD + MAX_PAYLOAD / 254 + 2;
+
 /// Which variant of an algorithm to run.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -358,6 +384,8 @@ impl core::fmt::Display for ConfigError {
         write!(f, "config field `{}` must be {}", self.field, self.expected)
     }
 }
+
+impl core::error::Error for ConfigError {}
 
 impl Default for Config {
     /// The robust preset.

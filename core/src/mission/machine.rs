@@ -58,12 +58,7 @@ pub enum Trace {
     Exit(Node),
 }
 
-/// Reasons one step can record: the frame's (a vine passed, a full table), the event's, and
-/// one per failsafe round.
-pub const REASON_CAPACITY: usize = 6;
-
-/// Entries and exits one step can record.
-pub const TRACE_CAPACITY: usize = 16;
+pub use crate::config::{REASON_CAPACITY, TRACE_CAPACITY};
 
 /// The machine's inputs: the operator and robot events, plus the arbiter's decisions.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -11,20 +11,13 @@
 //! than [`MAX_FRAME`] is discarded up to its delimiter and reported as
 //! [`WireError::Length`]. Every error is counted in [`WireStats`].
 
-use super::WireError;
+use super::error::WireError;
 use crc::{CRC_32_ISO_HDLC, Crc};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Version of the frame layout and of the message types; a frame with another is refused.
-pub const PROTOCOL_VERSION: u8 = 1;
-
-/// Largest decoded frame (version, sequence number, body and CRC), bytes.
-pub const MAX_PAYLOAD: usize = 1024;
-
-/// Largest encoded frame on the wire (COBS adds one byte per 254, plus one; then the
-/// delimiter), bytes.
-pub const MAX_FRAME: usize = MAX_PAYLOAD + MAX_PAYLOAD / 254 + 2;
+pub use super::error::{Gap, PROTOCOL_VERSION};
+pub use crate::config::{MAX_FRAME, MAX_PAYLOAD};
 
 /// Bytes of the CRC at the end of a decoded frame.
 const CRC_LEN: usize = 4;
@@ -67,16 +60,6 @@ pub struct Received<T> {
     pub msg: T,
     /// Set when `seq` was not the one expected: frames were lost (or repeated) before this one.
     pub gap: Option<Gap>,
-}
-
-/// A break in the sequence numbers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Gap {
-    /// The sequence number that was due.
-    pub expected: u32,
-    /// The one that came.
-    pub got: u32,
 }
 
 impl<T> Received<T> {

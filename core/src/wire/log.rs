@@ -18,7 +18,7 @@
 //! ([`Replay::wire_stats`], [`Replay::rejected_headers`]) and skipped instead of ending the
 //! session: on a live link the next frame is still good.
 
-use super::WireError;
+use super::error::WireError;
 use super::frame::{Decoder, MAX_FRAME, crc32, encode};
 use super::message::{Downlink, Summary, Uplink};
 use crate::config::{Config, ConfigError};
@@ -121,6 +121,16 @@ impl core::fmt::Display for ReplayError {
             }
             Self::AfterEnd => write!(f, "bytes follow the log's end record"),
             Self::Output => write!(f, "the command stream could not be written"),
+        }
+    }
+}
+
+impl core::error::Error for ReplayError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            Self::Frame { error, .. } => Some(error),
+            Self::Config(e) => Some(e),
+            _ => None,
         }
     }
 }

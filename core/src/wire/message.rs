@@ -10,7 +10,7 @@
 //! The messages own their data (bounded `heapless` vectors) so that they can be decoded from
 //! bytes; [`WireEvent::as_event`] lends one back as the borrowed [`Event`] the navigator takes.
 
-use super::WireError;
+use super::error::WireError;
 use crate::config::COMMAND_CAPACITY;
 use crate::geometry::Pose2;
 use crate::mission::{Command, Event, NavigatorStats, StateId};
@@ -18,9 +18,7 @@ use crate::observation::Observation;
 use crate::time::Instant;
 use serde::{Deserialize, Serialize};
 
-/// Most observations one [`WireEvent::Observations`] carries (one camera frame's trunks; a
-/// frame sees at most a few dozen trunks in range).
-pub const BATCH_CAPACITY: usize = 32;
+pub use crate::config::BATCH_CAPACITY;
 
 /// An owned [`Event`], as it travels on the wire.
 // No alloc in the core, so the large variants cannot be boxed; a message is built once and

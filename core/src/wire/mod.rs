@@ -4,6 +4,7 @@
 //! computer that runs perception. The paper ran everything in one ROS graph and had no such
 //! link; this module is ours.
 //!
+//! - [`error`]: what can go wrong with a frame ([`WireError`]) and the protocol version.
 //! - [`message`]: what travels: [`Uplink`] events in, [`Downlink`] commands out.
 //! - [`frame`]: how: postcard body, protocol version, sequence number, CRC-32, COBS framing
 //!   with a zero delimiter; [`Decoder`] for byte streams.
@@ -20,59 +21,15 @@
 //! The contract is tested with proptest (random bytes, random event streams) and fuzzed
 //! (`cargo xtask fuzz`).
 
+pub mod error;
 pub mod frame;
 pub mod log;
 pub mod message;
 
-pub use frame::{
-    Decoder, Gap, MAX_FRAME, MAX_PAYLOAD, PROTOCOL_VERSION, Received, WireStats, encode,
-};
+pub use error::{Gap, PROTOCOL_VERSION, WireError};
+pub use frame::{Decoder, MAX_FRAME, MAX_PAYLOAD, Received, WireStats, encode};
 pub use log::{LOG_MAGIC, LogHeader, LogRecord, LogWriter, Replay, ReplayError};
 pub use message::{BATCH_CAPACITY, Downlink, Summary, Uplink, WireEvent};
-
-/// What is wrong with a frame, or why one could not be made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum WireError {
-    /// The COBS encoding is broken.
-    Cobs,
-    /// The frame is longer than [`MAX_FRAME`] or too short for a header and CRC, or the
-    /// message does not fit [`MAX_PAYLOAD`].
-    Length,
-    /// The CRC does not match: bytes were corrupted.
-    Crc,
-    /// The frame has this protocol version, not [`PROTOCOL_VERSION`].
-    Version(u8),
-    /// The CRC matched but the body is not the expected message.
-    Malformed,
-    /// Frames were lost or repeated before this one.
-    Gap(Gap),
-    /// The output buffer is too small for the frame.
-    BufferTooSmall,
-    /// An observation batch holds more than [`BATCH_CAPACITY`] observations.
-    BatchTooLarge,
-}
-
-impl core::fmt::Display for WireError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::Cobs => f.write_str("broken COBS encoding"),
-            Self::Length => write!(f, "frame too long (over {MAX_FRAME} bytes) or too short"),
-            Self::Crc => f.write_str("CRC mismatch (corrupted bytes)"),
-            Self::Version(v) => write!(f, "protocol version {v}, expected {PROTOCOL_VERSION}"),
-            Self::Malformed => f.write_str("the body does not decode as the expected message"),
-            Self::Gap(g) => write!(
-                f,
-                "sequence number {} where {} was due (frames lost or repeated)",
-                g.got, g.expected
-            ),
-            Self::BufferTooSmall => f.write_str("output buffer too small"),
-            Self::BatchTooLarge => {
-                write!(f, "more than {BATCH_CAPACITY} observations in one batch")
-            }
-        }
-    }
-}
 
 #[cfg(test)]
 mod tests;

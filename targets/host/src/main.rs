@@ -290,7 +290,7 @@ fn detect_command(a: &DetectArgs) -> ExitCode {
         Ok(d) => d,
         Err(e) => return fail(format!("{}: {e}", a.depth.display())),
     };
-    let mut det: Box<dyn perception::TrunkDetector> = if a.colour {
+    let mut det: Box<dyn perception::Segmenter> = if a.colour {
         Box::new(ColourSegmenter::default())
     } else if let Some(y) = &a.yolo {
         match vinepilot::perception::yolo::YoloSeg::from_path(y, None) {
@@ -369,7 +369,7 @@ struct SegmentArgs {
 }
 
 fn segment_command(a: &SegmentArgs) -> ExitCode {
-    use vinepilot::perception::{Rgb, TrunkDetector, io};
+    use vinepilot::perception::{Rgb, Segmenter, io};
     let mut m = match load_model(a.model.as_deref()) {
         Ok(m) => m,
         Err(e) => {

@@ -1,15 +1,17 @@
-//! `vinepilot sim`: runs a scenario's trials (in parallel, each with its own seed, so the
-//! result is the same for any number of threads), writes `report.json` and `map.svg`, and
-//! prints a summary.
+//! `vinepilot sim`: runs a scenario's trials with the simulator's runner
+//! ([`vinepilot_sim::run`]: in parallel, each with its own seed, so the result is the same for
+//! any number of threads) and perception's shipped trunk model for the `render` detector,
+//! writes `report.json` and `map.svg`, and prints a summary.
 
 use crate::report::{Report, Timing};
-use crate::scenario::Scenario;
-use crate::sim::{Trial, robot::Profile, run_trial};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::path::Path;
 use vinepilot_core::Config;
-use vinepilot_hal::fault::SplitMix64;
+use vinepilot_core::camera::Intrinsics;
+use vinepilot_perception::{Pipeline, TrunkDetector, onnx::OnnxSegmenter};
+pub use vinepilot_sim::run::{config_for, trial_seed};
+use vinepilot_sim::scenario::Scenario;
+use vinepilot_sim::{MakeDetector, Trial};
 
 /// What to run.
 pub struct RunSpec<'a> {
@@ -31,27 +33,21 @@ pub struct RunSpec<'a> {
     pub progress: bool,
 }
 
-/// The seed of trial `i` of a run seeded `seed`.
-pub fn trial_seed(seed: u64, i: u32) -> u64 {
-    let mut g = SplitMix64::new(seed ^ (u64::from(i) << 32) ^ 0x5EED_0F71_21A1);
-    g.next_u64()
+/// The `render` detector's trunk detector: the shipped ONNX segmenter, run at the rendered
+/// image's own size, through perception's pipeline (instances, split by depth, depth,
+/// deprojection).
+pub fn shipped_detector(camera: &Intrinsics) -> Result<Box<dyn TrunkDetector>, String> {
+    let mut segmenter = OnnxSegmenter::shipped()?;
+    segmenter.max_side = camera.width().max(camera.height());
+    Ok(Box::new(Pipeline(segmenter)))
 }
 
-/// The configuration a scenario's trials run with: the profile's preset with the robot's `d`.
-pub fn config_for(scenario: &Scenario, base: Config) -> Config {
-    let mut c = base;
-    c.waypoint.offset_d_m = Profile::of(scenario.robot).offset_d_m;
-    c
-}
+/// [`shipped_detector`] as the simulator takes it.
+pub const SHIPPED: MakeDetector<'static> = &shipped_detector;
 
 /// Runs every trial; returns the report, the trials (with their seeds) and every waypoint error.
 pub fn run(spec: &RunSpec<'_>) -> Result<(Report, Vec<(u64, Trial)>), String> {
     let cfg = config_for(spec.scenario, spec.config);
-    cfg.validate().map_err(|e| e.to_string())?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(spec.threads)
-        .build()
-        .map_err(|e| e.to_string())?;
     let bar = if spec.progress && spec.trials > 1 {
         let b = ProgressBar::new(u64::from(spec.trials));
         b.set_style(
@@ -65,18 +61,17 @@ pub fn run(spec: &RunSpec<'_>) -> Result<(Report, Vec<(u64, Trial)>), String> {
         ProgressBar::hidden()
     };
     let started = std::time::Instant::now();
-    let trials: Vec<(u64, Trial)> = pool.install(|| {
-        (0..spec.trials)
-            .into_par_iter()
-            .map(|i| {
-                let s = trial_seed(spec.seed, i);
-                let t = run_trial(spec.scenario, &cfg, s);
-                bar.inc(1);
-                (s, t)
-            })
-            .collect()
-    });
+    let trials = vinepilot_sim::run::run_trials(
+        spec.scenario,
+        &cfg,
+        spec.trials,
+        spec.seed,
+        spec.threads,
+        Some(SHIPPED),
+        &|| bar.inc(1),
+    );
     bar.finish_and_clear();
+    let trials = trials?;
     let wall = started.elapsed().as_secs_f64();
     let vines: usize = trials.iter().map(|(_, t)| t.vines.len()).sum();
     let timing = spec.timing.then(|| Timing {

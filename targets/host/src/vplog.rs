@@ -177,6 +177,16 @@ pub fn compare(expected: &[u8], got: &[u8]) -> Option<String> {
     })
 }
 
+impl vinepilot_sim::EventSink for Recorder {
+    fn event(&mut self, now: Instant, event: &Event<'_>) {
+        Recorder::event(self, now, event);
+    }
+
+    fn commands(&mut self, cmds: &[Command]) {
+        Recorder::commands(self, cmds);
+    }
+}
+
 /// `sim --record`: runs the first trial of `spec` again with a recorder and writes the log to
 /// `path` (the trial is a pure function of scenario, configuration and seed, so it is the same
 /// trial the report counted). Returns a line for the user.
@@ -184,7 +194,13 @@ pub fn record_first_trial(spec: &crate::run::RunSpec<'_>, path: &Path) -> Result
     let cfg = crate::run::config_for(spec.scenario, spec.config);
     let mut rec = Recorder::new(cfg);
     let seed = crate::run::trial_seed(spec.seed, 0);
-    crate::sim::run_trial_recorded(spec.scenario, &cfg, seed, Some(&mut rec));
+    vinepilot_sim::run_trial_recorded(
+        spec.scenario,
+        &cfg,
+        seed,
+        Some(crate::run::SHIPPED),
+        Some(&mut rec),
+    )?;
     let events = rec.events();
     let bytes = rec.finish()?;
     std::fs::write(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;

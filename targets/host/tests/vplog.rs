@@ -24,9 +24,9 @@ fn the_replay_of_a_recorded_trial_is_the_live_run() {
         let cfg = config_for(&sc, vinepilot_core::Config::robust());
         let seed = trial_seed(sc.seed, 0);
         let mut rec = Recorder::new(cfg);
-        let recorded = run_trial_recorded(&sc, &cfg, seed, Some(&mut rec));
+        let recorded = run_trial_recorded(&sc, &cfg, seed, None, Some(&mut rec)).unwrap();
         // Recording does not change the trial.
-        let plain = run_trial(&sc, &cfg, seed);
+        let plain = run_trial(&sc, &cfg, seed, None).unwrap();
         assert_eq!(recorded.final_state, plain.final_state);
         assert_eq!(recorded.vines.len(), plain.vines.len());
         let live = rec.live_commands().to_vec();

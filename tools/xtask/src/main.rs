@@ -18,6 +18,7 @@
 
 mod firmware;
 mod fuzz;
+mod imports;
 
 use firmware::THUMB;
 use std::io::{BufRead, BufReader};
@@ -79,6 +80,7 @@ fn thumb_step(name: &'static str, cmd: &'static str, defmt: bool, tail: &[&'stat
 fn ci_steps() -> Vec<Step> {
     vec![
         step("fmt", &["fmt", "--all", "--", "--check"]),
+        step("imports", &["xtask", "imports"]),
         step(
             "clippy",
             &[
@@ -313,6 +315,7 @@ fn usage() -> ExitCode {
          size    flash and static RAM of the firmware image (budgets 96 KiB / 16 KiB), size_of::<Navigator>()\n  \
          fuzz    cargo-fuzz targets on nightly: `cargo xtask fuzz [--seconds N] [TARGET...]` (default 60 s each)\n  \
          bench   criterion benchmarks of the core (extra arguments go to criterion)\n  \
+         imports every crate's module imports, and any cycle among them (fails on one)\n  \
          help    this text"
     );
     ExitCode::from(2)
@@ -325,6 +328,7 @@ fn main() -> ExitCode {
         Some("qemu") => firmware::qemu_command(),
         Some("size") => firmware::size_command(),
         Some("fuzz") => fuzz::fuzz_command(&args[1..]),
+        Some("imports") => imports::imports_command(),
         Some("bench") => {
             let mut s = step(
                 "bench",

@@ -1,4 +1,4 @@
-//! The simulator: a seeded, deterministic, faster-than-real-time vineyard that drives the real
+//! One trial of the simulator (DESIGN.md, "Simulator"): a seeded, deterministic, faster-than-real-time vineyard that drives the real
 //! [`Navigator`] through the hal traits in lockstep.
 //!
 //! One trial: build the world (`world`), put the robot (`robot`) at the start of the first
@@ -11,58 +11,21 @@
 //! the last aisle, in `EStopped`, or at `max_time_s`. Everything random comes from the trial's
 //! seed, so a trial is a pure function of (scenario, profile, seed).
 
-pub mod detector;
-pub mod render;
-pub mod rendered;
-pub mod robot;
-pub mod scenes;
-pub mod world;
-
+use crate::detector::{Detector, Oracle};
+use crate::rendered::MakeDetector;
+use crate::rng::Rng;
+use crate::robot::Profile;
 use crate::scenario::{DetectorKind, FaultKind, Scenario};
-use crate::vplog::Recorder;
-use detector::{Detector, Oracle};
-use robot::Profile;
+use crate::world::Truth;
 use std::collections::BTreeMap;
 use vinepilot_core::cluster::{SkipReason, TrunkId, Visit};
 use vinepilot_core::mission::{Command, Event, Reason, StateId};
 use vinepilot_core::waypoint::Goal;
 use vinepilot_core::{Config, Duration, Instant, Navigator, Point2, Pose2};
-use vinepilot_hal::fault::SplitMix64;
 use vinepilot_hal::{ErrorKind, Locomotion, MotionStatus, TaskStatus, TaskTool};
-use world::Truth;
 
 /// The simulator's control period, milliseconds (10 Hz: the navigator's control rate).
 pub const STEP_MS: u64 = 100;
-
-/// A seeded random source with the draws the simulator needs.
-pub struct Rng(SplitMix64);
-
-impl Rng {
-    /// A generator for `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self(SplitMix64::new(seed))
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Approximately standard normal: the sum of four uniforms (16 bits each, from one draw),
-    /// centred and scaled to unit variance (Irwin–Hall; tails end at ±3.46 σ). Cheap enough for
-    /// per-pixel depth noise, and deterministic.
-    pub fn gauss(&mut self) -> f64 {
-        let b = self.0.next_u64();
-        let sum: u64 = (0..4).map(|k| (b >> (16 * k)) & 0xFFFF).sum();
-        (sum as f64 / 65536.0 - 2.0) * 3f64.sqrt()
-    }
-    /// 64 random bits.
-    pub fn bits(&mut self) -> u64 {
-        self.0.next_u64()
-    }
-    /// An independent generator derived from this one.
-    pub fn fork(&mut self) -> SplitMix64 {
-        SplitMix64::new(self.0.next_u64())
-    }
-}
 
 /// The walking robot: its true pose, its odometry, and the goal it walks to.
 pub struct Walker {
@@ -300,7 +263,7 @@ pub struct Trial {
     /// The robot stood still at the end (no goal, no task).
     pub stopped: bool,
     /// What the segmenter found (the `render` detector only).
-    pub render: Option<rendered::RenderStats>,
+    pub render: Option<crate::rendered::RenderStats>,
     /// The navigator's counters at the end (refused observations, a full table, jumps).
     pub navigator: vinepilot_core::mission::NavigatorStats,
     /// The landmark correction's counters at the end (tracked, searched, recovered, refused).
@@ -335,10 +298,19 @@ fn odom_to_world(p: (f64, f64), truth: (f64, f64, f64), odom: (f64, f64, f64)) -
     (truth.0 + c * dx - s * dy, truth.1 + s * dx + c * dy)
 }
 
+/// Where a trial's events and the navigator's answers can be recorded (the host's `.vplog`
+/// recorder).
+pub trait EventSink {
+    /// The navigator is fed `event` at `now`.
+    fn event(&mut self, now: Instant, event: &Event<'_>);
+    /// It answered the last event with `cmds`.
+    fn commands(&mut self, cmds: &[Command]);
+}
+
 /// The navigator as the trial drives it: every event is also handed to the recorder, if any.
 struct Fed<'r> {
     nav: Navigator,
-    rec: Option<&'r mut Recorder>,
+    rec: Option<&'r mut dyn EventSink>,
 }
 
 impl Fed<'_> {
@@ -364,9 +336,16 @@ impl std::ops::Deref for Fed<'_> {
     }
 }
 
-/// Runs one trial of `scenario` with `cfg` (the profile's offset `d` already applied) and `seed`.
-pub fn run_trial(scenario: &Scenario, cfg: &Config, seed: u64) -> Trial {
-    run_trial_recorded(scenario, cfg, seed, None)
+/// Runs one trial of `scenario` with `cfg` (the profile's offset `d` already applied) and
+/// `seed`; `make` builds the `render` detector's trunk detector (`None`: the scenario must use
+/// the oracle).
+pub fn run_trial(
+    scenario: &Scenario,
+    cfg: &Config,
+    seed: u64,
+    make: Option<MakeDetector<'_>>,
+) -> Result<Trial, String> {
+    run_trial_recorded(scenario, cfg, seed, make, None)
 }
 
 /// [`run_trial`], also recording every event the navigator is fed into `rec` (a `.vplog`).
@@ -374,8 +353,9 @@ pub fn run_trial_recorded(
     scenario: &Scenario,
     cfg: &Config,
     seed: u64,
-    rec: Option<&mut Recorder>,
-) -> Trial {
+    make: Option<MakeDetector<'_>>,
+    rec: Option<&mut dyn EventSink>,
+) -> Result<Trial, String> {
     let mut rng = Rng::new(seed);
     let truth = Truth::build(&scenario.world, &mut rng.fork());
     let mut profile = Profile::of(scenario.robot);
@@ -402,10 +382,22 @@ pub fn run_trial_recorded(
         DetectorKind::Oracle => {
             oracle.insert(Oracle::new(&truth, &scenario.camera, &profile, &cfg.depth))
         }
-        DetectorKind::Render => rendered.insert(
-            rendered::Rendered::new(&truth, &scenario.camera, &profile, &cfg.depth, seed)
-                .expect("the shipped model loads (tested in tests/model.rs)"),
-        ),
+        DetectorKind::Render => {
+            let make = make.ok_or_else(|| {
+                format!(
+                    "scenario {} uses the render detector, which needs a trunk detector (the vinepilot binary gives it the shipped model)",
+                    scenario.name
+                )
+            })?;
+            rendered.insert(crate::rendered::Rendered::new(
+                &truth,
+                &scenario.camera,
+                &profile,
+                &cfg.depth,
+                seed,
+                make,
+            )?)
+        }
     };
     let gate = cfg.cluster.gate_radius_m as f64;
     let offset_d = cfg.waypoint.offset_d_m as f64;
@@ -697,7 +689,7 @@ pub fn run_trial_recorded(
         }
         out.vines.push(res);
     }
-    out
+    Ok(out)
 }
 
 /// Records every confirmed trunk of the navigator's table in the world frame (its latest

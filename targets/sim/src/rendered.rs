@@ -2,20 +2,21 @@
 //!
 //! Each frame, [`super::render`] draws the RGB and depth images the robot's camera would take
 //! from its *true* pose (scaled to `render_width_px`), and the real perception pipeline runs on
-//! them: the shipped [`OnnxSegmenter`], the core's instance extraction, robust depth inside each
-//! instance's mask and deprojection ([`crate::perception::find_trunks`]). Trunks farther than
+//! them: the trunk detector the caller gives ([`crate::trial::MakeDetector`]; the `vinepilot` binary
+//! gives perception's shipped ONNX segmenter, then the core's instance extraction, robust depth
+//! inside each instance's mask and deprojection). Trunks farther than
 //! `trunk_range_m` are dropped: at 256 px the trunks further along the row merge into blobs
 //! whose depth lands between the rows, and these would fill the trunk table. The camera-frame
 //! points are then mapped to `odom` with the robot's *estimated* pose, as the robot would do. Nothing
 //! of the truth reaches the navigator; the truth is only used afterwards, to say which object
 //! each detection was (for the map and the false-positive count on posts).
 
-use super::detector::{Detector, Frame};
-use super::render::{DepthModel, Look, Renderer, scaled};
-use super::{Rng, robot::Profile};
-use crate::perception::{Rgb, find_trunks, onnx::OnnxSegmenter};
+use crate::detector::{Detector, Frame};
+use crate::render::{DepthModel, Look, Renderer, scaled};
+use crate::rng::Rng;
+use crate::robot::Profile;
 use crate::scenario::{Camera, ObjectKind};
-use crate::sim::world::Truth;
+use crate::world::Truth;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::config::DepthConfig;
 use vinepilot_core::depth::DepthImage;
@@ -23,6 +24,16 @@ use vinepilot_core::geometry::{Point3, Transform};
 use vinepilot_core::instance;
 use vinepilot_core::observation::CameraPose;
 use vinepilot_core::{Instant, Observation, Pose2};
+use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector};
+
+/// Makes the frame detector that the `render` detector runs on its images, one per trial, for
+/// a camera with these intrinsics (the rendered image's own size).
+pub type MakeDetector<'a> = &'a (
+        dyn Fn(
+    &vinepilot_core::camera::Intrinsics,
+) -> Result<Box<dyn vinepilot_vision::TrunkDetector>, String>
+            + Sync
+    );
 
 /// A detection is attributed to the nearest object within this distance, metres.
 const ATTRIBUTION_M: f64 = 0.3;
@@ -41,7 +52,7 @@ pub struct RenderStats {
     /// Detections dropped as farther than `trunk_range_m`.
     pub beyond_range: u64,
     /// Ground-truth trunk instances in view (connected parts of the true trunk mask of at
-    /// least [`crate::perception::MIN_INSTANCE_PX`] pixels), summed over frames.
+    /// least [`MIN_INSTANCE_PX`] pixels), summed over frames.
     pub truth_instances: u64,
     /// Of those, the ones with a detection's reference pixel inside their box (±2 px).
     pub truth_found: u64,
@@ -55,7 +66,7 @@ pub struct Rendered<'a> {
     mount: Transform,
     cam: Intrinsics,
     renderer: Renderer,
-    segmenter: OnnxSegmenter,
+    detector: Box<dyn TrunkDetector>,
     look: Look,
     blind: bool,
     /// What the segmenter found so far.
@@ -63,17 +74,18 @@ pub struct Rendered<'a> {
 }
 
 impl<'a> Rendered<'a> {
-    /// A rendering detector for `truth` seen with `camera` on `profile`, with the shipped model.
+    /// A rendering detector for `truth` seen with `camera` on `profile`, running the trunk
+    /// detector that `make` builds for the rendered images' intrinsics.
     pub fn new(
         truth: &'a Truth,
         camera: &'a Camera,
         profile: &'a Profile,
         depth_cfg: &'a DepthConfig,
         seed: u64,
+        make: MakeDetector<'_>,
     ) -> Result<Self, String> {
         let cam = scaled(&profile.camera, camera.render_width_px);
-        let mut segmenter = OnnxSegmenter::shipped()?;
-        segmenter.max_side = cam.width().max(cam.height());
+        let detector = make(&cam)?;
         Ok(Self {
             truth,
             camera,
@@ -81,7 +93,7 @@ impl<'a> Rendered<'a> {
             mount: profile.mount(),
             cam,
             renderer: Renderer::new(&truth.things, seed),
-            segmenter,
+            detector,
             look: Look {
                 fog_visibility_m: camera.fog_visibility_m,
                 texture_seed: seed,
@@ -149,11 +161,13 @@ impl Detector for Rendered<'_> {
             height: img.height,
             data: &img.rgb,
         };
-        let Ok((trunks, _)) =
-            find_trunks(&mut self.segmenter, &rgb, &depth, &self.cam, self.depth_cfg)
+        let Ok(found) = self
+            .detector
+            .detect(&rgb, &depth, &self.cam, self.depth_cfg)
         else {
             return f;
         };
+        let trunks = found.trunks;
         // Instance recall against the true mask.
         let n = img.mask.len();
         let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
@@ -162,7 +176,7 @@ impl Detector for Rendered<'_> {
             img.width,
             img.height,
             128,
-            crate::perception::MIN_INSTANCE_PX,
+            MIN_INSTANCE_PX,
             &mut scratch,
             &mut labels,
         ) {

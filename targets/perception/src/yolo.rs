@@ -13,7 +13,7 @@
 //! Static exports are loaded as they are. A dynamic export (`dynamic=True`) is loaded with
 //! `with_ignore_value_info(true)` and run at a concrete size (sides multiples of 32).
 
-use super::{Rgb, TrunkDetector};
+use super::{Rgb, Segmenter};
 use tract_onnx::pb::tensor_shape_proto::dimension::Value as Dim;
 use tract_onnx::pb::type_proto::Value as TypeValue;
 use tract_onnx::prelude::*;
@@ -395,7 +395,7 @@ fn letterbox(rgb: &Rgb<'_>, w: u32, h: u32) -> (Letterbox, Vec<f32>) {
     )
 }
 
-impl TrunkDetector for YoloSeg {
+impl Segmenter for YoloSeg {
     fn name(&self) -> &'static str {
         "yolo"
     }

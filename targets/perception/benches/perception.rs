@@ -5,10 +5,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use vinepilot::perception::{Rgb, find_trunks, onnx::OnnxSegmenter};
 use vinepilot_core::Config;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::depth::DepthImage;
+use vinepilot_perception::{Rgb, find_trunks, onnx::OnnxSegmenter};
 
 fn frame(c: &mut Criterion) {
     let (w, h) = (640u32, 480u32);
@@ -49,14 +49,14 @@ fn frame(c: &mut Criterion) {
     // The parts: the network alone at the working resolution, and the whole segmentation
     // (resize, network, scores back at 640x480).
     let (ww, wh) = (256u32, 192u32);
-    let chw = vinepilot::perception::onnx::to_chw(&img, ww, wh);
+    let chw = vinepilot_perception::onnx::to_chw(&img, ww, wh);
     c.bench_function("trunk_model_256x192", |b| {
         b.iter(|| black_box(m.infer(&chw, ww, wh).unwrap().1))
     });
     let mut scores = vec![0u8; (w * h) as usize];
     c.bench_function("segment_640x480", |b| {
         b.iter(|| {
-            vinepilot::perception::TrunkDetector::segment(&mut m, &img, &mut scores).unwrap();
+            vinepilot_perception::Segmenter::segment(&mut m, &img, &mut scores).unwrap();
             black_box(scores[0])
         })
     });

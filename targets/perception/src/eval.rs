@@ -3,7 +3,7 @@
 //! the share of ground-truth trunks (connected components of at least 20 pixels) with at least
 //! half their pixels predicted.
 
-use super::{Rgb, TrunkDetector, io};
+use super::{Rgb, Segmenter, io};
 use std::path::Path;
 use vinepilot_core::instance;
 
@@ -25,7 +25,7 @@ pub struct SegScores {
 }
 
 /// Evaluates `det` on the pairs in `dir`.
-pub fn evaluate(det: &mut dyn TrunkDetector, dir: &Path) -> Result<SegScores, String> {
+pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: cannot read the dataset folder ({e})", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -1,6 +1,6 @@
 //! The renderer's geometry and sensor model on scenes with known answers.
 use super::*;
-use crate::sim::world::Thing;
+use crate::world::Thing;
 
 fn one_trunk(x: f64) -> Vec<Thing> {
     vec![Thing {

@@ -4,10 +4,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use vinepilot::run::config_for;
-use vinepilot::scenario::Scenario;
-use vinepilot::sim::run_trial;
 use vinepilot_core::Config;
+use vinepilot_sim::run::config_for;
+use vinepilot_sim::run_trial;
+use vinepilot_sim::scenario::Scenario;
 
 fn field_row(c: &mut Criterion) {
     let s = Scenario::load("field-row").unwrap();
@@ -16,7 +16,7 @@ fn field_row(c: &mut Criterion) {
     c.bench_function("sim_field_row_trial_20_vines", |b| {
         b.iter(|| {
             seed += 1;
-            black_box(run_trial(&s, &cfg, seed).vines.len())
+            black_box(run_trial(&s, &cfg, seed, None).unwrap().vines.len())
         })
     });
 }

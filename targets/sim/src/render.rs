@@ -14,8 +14,8 @@
 //! Used by the `render` detector ([`super::rendered`]), which runs the real segmenter on these
 //! images, so a scenario exercises the whole chain from pixels to waypoints.
 
-use super::Rng;
 use super::world::Thing;
+use crate::rng::Rng;
 use crate::scenario::ObjectKind;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::geometry::{Point3, Transform};

@@ -1,11 +1,12 @@
 //! Perception: trunks in real RGB-D frames (DESIGN.md, "Data flow for one camera frame",
 //! steps 1–3).
 //!
-//! A [`TrunkDetector`] turns an RGB image into a per-pixel trunk score (0–255). The core then
+//! A [`Segmenter`] turns an RGB image into a per-pixel trunk score (0–255). The core then
 //! splits the mask into instances with reference pixels ([`vinepilot_core::instance`]), takes
 //! the robust depth of each instance inside its own mask ([`vinepilot_core::depth`]), and
 //! deprojects the reference pixel with the camera's `K` ([`vinepilot_core::camera`]): a batch
-//! of trunk points in the camera optical frame, each with a quality figure.
+//! of trunk points in the camera optical frame, each with a quality figure. [`Pipeline`] makes a
+//! segmenter the frame-level [`TrunkDetector`] that the simulator's `render` detector runs.
 //!
 //! Detectors: [`onnx::OnnxSegmenter`] (the trained trunk segmenter, tract-onnx),
 //! [`yolo::YoloSeg`] (Ultralytics YOLOv8-seg exports, e.g. trained on Roboflow) and
@@ -18,24 +19,17 @@ pub mod onnx;
 pub mod split;
 pub mod yolo;
 
-use serde::Serialize;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::config::DepthConfig;
 use vinepilot_core::depth::{DepthImage, Mask, reliable_depth};
 use vinepilot_core::instance::{self, Instance};
 
-/// An RGB image, 8 bits a channel, row-major.
-pub struct Rgb<'a> {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
-    /// `width·height·3` bytes, R G B.
-    pub data: &'a [u8],
-}
+pub use vinepilot_vision::{
+    Detections, MAX_RADIUS_M, MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint,
+};
 
 /// Something that finds trunk pixels in an RGB image.
-pub trait TrunkDetector {
+pub trait Segmenter {
     /// A short name for reports.
     fn name(&self) -> &'static str;
     /// Writes each pixel's trunk score (0 = background … 255 = trunk) into `out`
@@ -43,42 +37,31 @@ pub trait TrunkDetector {
     fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String>;
 }
 
-/// One trunk found in a frame.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TrunkPoint {
-    /// Reference pixel, column.
-    pub u: u32,
-    /// Reference pixel, row.
-    pub v: u32,
-    /// Depth at the trunk, metres.
-    pub depth_m: f32,
-    /// The trunk's axis at the reference pixel, in the camera optical frame (x right, y down,
-    /// z forward), metres: the surface point at `depth_m`, pushed back along the ray by half
-    /// the trunk's width measured on the reference row (`radius_m`).
-    pub xyz_m: [f32; 3],
-    /// Half the trunk's width on the reference row, metres (at most [`MAX_RADIUS_M`]).
-    pub radius_m: f32,
-    /// Quality 0–1: the mean trunk score inside the instance.
-    pub quality: f32,
-    /// Valid depth pixels the depth rests on.
-    pub depth_support_px: u32,
-    /// The instance's pixels and bounding box `[x0, y0, x1, y1]`.
-    pub area_px: u32,
-    /// Bounding box `[x0, y0, x1, y1]`, pixels.
-    pub bbox: [u32; 4],
+/// A [`Segmenter`] as a frame-level [`TrunkDetector`]: [`find_trunks`] on its scores.
+pub struct Pipeline<S>(pub S);
+
+impl<S: Segmenter> TrunkDetector for Pipeline<S> {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+
+    fn detect(
+        &mut self,
+        rgb: &Rgb<'_>,
+        depth: &DepthImage<'_>,
+        camera: &Intrinsics,
+        cfg: &DepthConfig,
+    ) -> Result<Detections, String> {
+        let (trunks, scores) = find_trunks(&mut self.0, rgb, depth, camera, cfg)?;
+        Ok(Detections { trunks, scores })
+    }
 }
-
-/// The largest trunk radius the surface-to-axis correction assumes, metres.
-pub const MAX_RADIUS_M: f32 = 0.15;
-
-/// Instances smaller than this are speckle, pixels.
-pub const MIN_INSTANCE_PX: u32 = 20;
 
 /// Finds the trunks of one frame: `detector` on `rgb`, instances (split by depth where two
 /// trunks touch, [`split::by_depth`]), robust depth, deprojection. Returns the trunks and the
 /// score map (for overlays). Instances without valid depth are left out.
 pub fn find_trunks(
-    detector: &mut dyn TrunkDetector,
+    detector: &mut dyn Segmenter,
     rgb: &Rgb<'_>,
     depth: &DepthImage<'_>,
     camera: &Intrinsics,

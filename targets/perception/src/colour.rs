@@ -1,7 +1,7 @@
 //! The lab's detector: red balls by colour (the paper's Aliengo and HyQReal lab tests used red
 //! balls for vines). A pixel scores by how well its HSV colour fits the configured band.
 
-use super::{Rgb, TrunkDetector};
+use super::{Rgb, Segmenter};
 
 /// HSV thresholds of a colour segmenter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +47,7 @@ pub fn hsv(r: u8, g: u8, b: u8) -> (f32, f32, f32) {
     (h, s, max)
 }
 
-impl TrunkDetector for ColourSegmenter {
+impl Segmenter for ColourSegmenter {
     fn name(&self) -> &'static str {
         "colour"
     }

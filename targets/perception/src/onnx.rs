@@ -1,6 +1,6 @@
 //! The trained trunk segmenter, run with tract-onnx.
 //!
-//! The network (`tools/train/train.py`, model card `targets/host/models/README.md`) takes
+//! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
 //! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 4) and gives `trunk`
 //! [1, 1, H/s, W/s], the trunk probability, s = 2 or 4 (read from the model at load). [`OnnxSegmenter`] keeps one optimised plan per input
 //! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
@@ -8,11 +8,11 @@
 //! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
 //! The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
 
-use super::{Rgb, TrunkDetector};
+use super::{Rgb, Segmenter};
 use tract_onnx::prelude::*;
 
 /// The shipped model (ONNX, opset 17), embedded.
-pub const SHIPPED_MODEL: &[u8] = include_bytes!("../../models/trunk-seg.onnx");
+pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/trunk-seg.onnx");
 
 type Plan = std::sync::Arc<TypedRunnableModel>;
 
@@ -216,7 +216,7 @@ pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, o
     }
 }
 
-impl TrunkDetector for OnnxSegmenter {
+impl Segmenter for OnnxSegmenter {
     fn name(&self) -> &'static str {
         "onnx"
     }

@@ -7,10 +7,10 @@
 //! [`Look`]: sun, exposure, fog, motion blur, grass. Everything comes from the scene's seed, so
 //! a scene set is reproducible.
 
-use super::Rng;
 use super::render::{DepthModel, Image, Look, Renderer, scaled};
 use super::robot::Profile;
 use super::world::Truth;
+use crate::rng::Rng;
 use crate::scenario::{RobotKind, World};
 use std::path::Path;
 use vinepilot_hal::fault::SplitMix64;

@@ -15,9 +15,10 @@
 //! *estimated* (odometry) pose, so odometry drift shows in the trunk positions as it would on
 //! the robot. The `render` detector ([`super::rendered`]) plugs in at the same [`Detector`] seam.
 
-use super::{Rng, robot::Profile};
+use crate::rng::Rng;
+use crate::robot::Profile;
 use crate::scenario::{Camera, ObjectKind};
-use crate::sim::world::Truth;
+use crate::world::Truth;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::config::DepthConfig;
 use vinepilot_core::depth::{DepthImage, Mask, PixelRect};

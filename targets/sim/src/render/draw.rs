@@ -2,8 +2,8 @@
 //! segments), shading with cast shadows, fog, exposure, blur and the depth sensor's model.
 
 use super::{DepthModel, Image, Look, Prim, Shape, dot, intersect, noise, normalise};
-use crate::sim::Rng;
-use crate::sim::world::Thing;
+use crate::rng::Rng;
+use crate::world::Thing;
 use vinepilot_core::camera::Intrinsics;
 
 /// The camera of one frame in the world: optical centre and the optical axes (unit vectors).

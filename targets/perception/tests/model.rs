@@ -1,0 +1,39 @@
+//! The shipped trunk model under tract: its output equals the training framework's on the saved
+//! input within 1e-4.
+use vinepilot_perception::onnx::OnnxSegmenter;
+
+#[test]
+fn tract_matches_the_training_framework_on_the_saved_input() {
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/trunk-seg.reference.bin"
+    ))
+    .unwrap();
+    let (h, w) = (
+        u32::from_le_bytes(bytes[0..4].try_into().unwrap()),
+        u32::from_le_bytes(bytes[4..8].try_into().unwrap()),
+    );
+    let floats: Vec<f32> = bytes[8..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let n_in = (3 * w * h) as usize;
+    let (input, want) = floats.split_at(n_in);
+    let mut m = OnnxSegmenter::shipped().unwrap();
+    let (got, oh, ow) = m.infer(input, w, h).unwrap();
+    assert_eq!(
+        oh * ow,
+        want.len(),
+        "the saved output is {} floats",
+        want.len()
+    );
+    let worst = got
+        .iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst <= 1e-4, "largest difference {worst}");
+    // A second run at another size builds a second plan, and the first is reused.
+    assert!(m.infer(&vec![0.5; 3 * 64 * 48], 64, 48).is_ok());
+    assert!(m.infer(&[0.5; 3 * 10], 64, 48).is_err());
+}

@@ -1,0 +1,29 @@
+//! # vinepilot-sim
+//!
+//! The simulator: a seeded, deterministic, faster-than-real-time vineyard that drives the real
+//! navigation core. No neural-network runtime: the `render` detector runs whatever
+//! [`vinepilot_vision::TrunkDetector`] the caller gives ([`MakeDetector`]).
+//!
+//! Modules, lowest first: [`rng`] (seeded draws), [`scenario`] (scenario files), [`world`] (the
+//! vineyard and its ground truth), [`robot`] (body, camera mount, walking and odometry
+//! profiles), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
+//! and [`rendered`] (the `render` detector), [`trial`] (one trial and its scoring) and [`run`]
+//! (trials in parallel).
+#![deny(unsafe_code)]
+
+pub mod detector;
+pub mod render;
+pub mod rendered;
+pub mod rng;
+pub mod robot;
+pub mod run;
+pub mod scenario;
+pub mod scenes;
+pub mod trial;
+pub mod world;
+
+pub use rendered::MakeDetector;
+pub use rng::Rng;
+pub use trial::{
+    EventSink, GoalRecord, STEP_MS, Trial, VineResult, describe, run_trial, run_trial_recorded,
+};
