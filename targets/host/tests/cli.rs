@@ -99,3 +99,61 @@ fn a_run_writes_the_report_and_the_map() {
     let shown = vinepilot(&["scenarios", "show", "fog"]);
     assert!(String::from_utf8_lossy(&shown.stdout).contains("fog_visibility_m"));
 }
+
+/// Every subcommand, given one bad input, fails with exit code 2 and one `error:` line that
+/// names what was wrong; nothing panics.
+#[test]
+fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
+    let d = scratch("every");
+    let missing = d.join("missing.png");
+    let m = missing.to_str().unwrap();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let cases: Vec<(&str, Vec<&str>, &str)> = vec![
+        (
+            "sim",
+            vec!["sim", "--scenario", "no-such-scenario", "--out", o],
+            "no-such-scenario",
+        ),
+        (
+            "sim (value)",
+            vec!["sim", "--trials", "0", "--out", o],
+            "--trials",
+        ),
+        ("replay", vec!["replay", m, "--out", o], "missing.png"),
+        (
+            "detect",
+            vec![
+                "detect", "--rgb", m, "--depth", m, "--camera", "d435", "--out", o,
+            ],
+            "missing.png",
+        ),
+        ("segment", vec!["segment", m, "--out", o], "missing.png"),
+        ("seg-eval", vec!["seg-eval", "--dataset", m], "missing.png"),
+        (
+            "render-scenes",
+            vec!["render-scenes", "--out", o, "--count", "0"],
+            "--count",
+        ),
+        (
+            "scenarios",
+            vec!["scenarios", "show", "no-such-scenario"],
+            "no-such-scenario",
+        ),
+        ("demo", vec!["demo", "--spacing-m=-1"], "metres"),
+        ("unknown", vec!["no-such-command"], "no-such-command"),
+    ];
+    for (what, args, names) in cases {
+        let r = vinepilot(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{what}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{what}: one line: {err}");
+        assert!(err.starts_with("error: "), "{what}: {err}");
+        assert!(err.contains(names), "{what}: names `{names}`: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+    }
+    // The rule is in the help text.
+    let help = vinepilot(&["--help"]);
+    assert_eq!(help.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&help.stdout).contains("Exit codes: 0 success; 2 bad input"));
+}

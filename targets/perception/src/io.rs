@@ -50,6 +50,32 @@ pub struct DepthFile {
     pub data: DepthData,
 }
 
+impl DepthFile {
+    /// The depth as the core reads it, in metres: 16-bit samples times `scale` metres per unit
+    /// (default 0.001, millimetres as REP 118), or float samples times `scale` (default 1:
+    /// already metres), converted into `buf`. An error names the problem in one line.
+    pub fn image<'a>(
+        &'a self,
+        scale: Option<f32>,
+        buf: &'a mut Vec<f32>,
+    ) -> Result<vinepilot_core::depth::DepthImage<'a>, String> {
+        let made = match &self.data {
+            DepthData::Raw16(raw) => vinepilot_core::depth::DepthImage::raw(
+                raw,
+                self.width,
+                self.height,
+                scale.unwrap_or(0.001),
+            ),
+            DepthData::Float(f) => {
+                let k = scale.unwrap_or(1.0);
+                *buf = f.iter().map(|v| v * k).collect();
+                vinepilot_core::depth::DepthImage::metres(buf, self.width, self.height)
+            }
+        };
+        made.map_err(|e| e.to_string())
+    }
+}
+
 /// Reads a depth image: a single-channel 16-bit PNG, or a 32-bit float NumPy `.npy` array of
 /// shape (height, width) (`<f4`; what `np.save` writes for a ROS `32FC1` image).
 pub fn read_depth(path: &Path) -> Result<DepthFile, String> {

@@ -1,0 +1,46 @@
+//! `vinepilot demo`: a fixed row of noisy observations through the core, and what it finds.
+
+use super::values::{Profile, non_negative_metres, positive_metres};
+use super::{CliError, runtime};
+
+/// The flags of `vinepilot demo`.
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// Algorithm variants.
+    #[arg(long, value_enum, default_value_t = Profile::Robust)]
+    profile: Profile,
+    /// Vines on each side of the aisle (1–30).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=30))]
+    vines: u32,
+    /// Distance between vines along the row, metres.
+    #[arg(long, default_value_t = 0.8, value_parser = positive_metres)]
+    spacing_m: f32,
+    /// Width of the aisle between the two sides of the row, metres.
+    #[arg(long, default_value_t = 2.5, value_parser = positive_metres)]
+    aisle_m: f32,
+    /// Frames each vine is seen in (the core confirms a trunk after more than 2).
+    #[arg(long, default_value_t = 5)]
+    frames: u32,
+    /// Observation noise, metres (uniform ±).
+    #[arg(long, default_value_t = 0.02, value_parser = non_negative_metres)]
+    noise_m: f32,
+    /// Seed of the observation noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Runs `vinepilot demo`.
+pub fn run(a: &DemoArgs) -> Result<(), CliError> {
+    let spec = crate::demo::DemoRow {
+        vines: a.vines,
+        spacing_m: a.spacing_m,
+        aisle_m: a.aisle_m,
+        frames: a.frames,
+        noise_m: a.noise_m,
+        seed: a.seed,
+    };
+    let r = crate::demo::run(&spec, &a.profile.config()).map_err(runtime)?;
+    print!("{}", r.text);
+    println!("\n{}", r.summary());
+    Ok(())
+}

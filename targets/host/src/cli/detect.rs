@@ -1,0 +1,93 @@
+//! `vinepilot detect`: the trunks of one RGB-D frame (perception's `find_trunks` with the
+//! chosen segmenter), written as DIR/trunks.json and DIR/overlay.png.
+
+use super::values::{positive_scale, share_f32};
+use super::{CliError, load_model, runtime, usage};
+use std::path::PathBuf;
+use vinepilot_core::Config;
+use vinepilot_perception::{self as perception, Rgb, colour::ColourSegmenter, io};
+
+/// The flags of `vinepilot detect`.
+#[derive(clap::Args, Debug)]
+pub struct DetectArgs {
+    /// The RGB image (PNG or JPEG).
+    #[arg(long)]
+    rgb: PathBuf,
+    /// The depth image aligned to it: a 16-bit PNG, or float32 metres as a NumPy `.npy`.
+    #[arg(long)]
+    depth: PathBuf,
+    /// The camera: a CameraInfo-style YAML/JSON file with K, width and height, or `d435` / `zed`.
+    #[arg(long)]
+    camera: String,
+    /// Metres per depth unit (default: 0.001 for a 16-bit PNG, millimetres as REP 118; 0.0002
+    /// for TUM RGB-D; 1 for float depth, already metres).
+    #[arg(long, value_parser = positive_scale)]
+    depth_scale: Option<f32>,
+    /// Use the colour segmenter (the lab's red balls) instead of the trunk model.
+    #[arg(long, conflicts_with_all = ["model", "yolo"])]
+    colour: bool,
+    /// A trunk segmentation model (ONNX) instead of the shipped one.
+    #[arg(long, conflicts_with = "yolo")]
+    model: Option<PathBuf>,
+    /// An Ultralytics YOLOv8-seg ONNX export (e.g. trained on Roboflow) instead of the shipped
+    /// model.
+    #[arg(long)]
+    yolo: Option<PathBuf>,
+    /// YOLO: minimum class score, 0–1.
+    #[arg(long, default_value_t = 0.25, value_parser = share_f32)]
+    yolo_conf: f32,
+    /// YOLO: the class indices that are trunks (default: all).
+    #[arg(long, value_delimiter = ',')]
+    yolo_classes: Vec<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "vinepilot-out")]
+    out: PathBuf,
+}
+
+/// Runs `vinepilot detect`.
+pub fn run(a: &DetectArgs) -> Result<(), CliError> {
+    let rgb = io::read_rgb(&a.rgb).map_err(usage)?;
+    let depth = io::read_depth(&a.depth).map_err(usage)?;
+    let camera = io::read_camera(&a.camera).map_err(usage)?;
+    let mut buf = Vec::new();
+    let dimg = depth
+        .image(a.depth_scale, &mut buf)
+        .map_err(|e| usage(format!("{}: {e}", a.depth.display())))?;
+    let mut det: Box<dyn perception::Segmenter> = if a.colour {
+        Box::new(ColourSegmenter::default())
+    } else if let Some(y) = &a.yolo {
+        let mut m = perception::yolo::YoloSeg::from_path(y, None).map_err(usage)?;
+        m.params.conf = a.yolo_conf;
+        m.params.classes = a.yolo_classes.clone();
+        Box::new(m)
+    } else {
+        Box::new(load_model(a.model.as_deref())?)
+    };
+    let frame = Rgb {
+        width: rgb.width,
+        height: rgb.height,
+        data: &rgb.data,
+    };
+    let cfg = Config::robust().depth;
+    let (trunks, scores) =
+        perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(usage)?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| usage(format!("cannot create {}: {e}", a.out.display())))?;
+    let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
+    io::write_trunks(&tj, det.name(), rgb.width, rgb.height, &trunks)
+        .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))
+        .map_err(runtime)?;
+    for t in &trunks {
+        println!(
+            "trunk at pixel ({}, {}): depth {:.3} m, point [{:.3}, {:.3}, {:.3}] m, quality {:.2}",
+            t.u, t.v, t.depth_m, t.xyz_m[0], t.xyz_m[1], t.xyz_m[2], t.quality
+        );
+    }
+    println!(
+        "{} trunks; wrote {} and {}",
+        trunks.len(),
+        tj.display(),
+        ov.display()
+    );
+    Ok(())
+}

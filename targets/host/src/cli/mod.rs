@@ -1,0 +1,155 @@
+//! The command line, one module per subcommand. Each subcommand is a function that returns
+//! `Result<(), CliError>`; [`CliError`] says whether the input was wrong (a usage error, exit
+//! code 2) or the work failed on valid input (a runtime failure, exit code 1), and
+//! [`CliError::exit_code`] is the one place that turns it into an exit code. The binary
+//! (`src/main.rs`) prints the error as one line, `error: …`, and exits with that code.
+//!
+//! The rule, also in `vinepilot --help` and the README: **2** when what you gave is wrong (an
+//! argument, a file that cannot be read or does not parse, a name that does not exist, an
+//! output path that cannot be used) and nothing was done; **1** when the work itself failed
+//! on valid input (a write failing part-way, a model failing on an image); **0** on success.
+
+mod demo;
+mod detect;
+mod render_scenes;
+mod replay;
+mod scenarios;
+mod seg_eval;
+mod segment;
+mod sim;
+pub mod values;
+
+use clap::{Parser, Subcommand};
+
+/// The exit-code rule, as `--help` shows it.
+pub const EXIT_CODES: &str = "Exit codes: 0 success; 2 bad input (an argument, a file that cannot be read or does not parse, a name that does not exist, an output path that cannot be used), nothing done; 1 the work failed on valid input.";
+
+/// Vineyard navigation for legged robots: RGB-D trunk detections to waypoints that stop the
+/// robot abreast of every vine.
+#[derive(Parser, Debug)]
+#[command(name = "vinepilot", version, about, long_about = None, propagate_version = true, after_help = EXIT_CODES)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Walk a simulated vineyard with the real navigation core, measure it, and write
+    /// DIR/report.json and DIR/map.svg. With no flags: a 20-vine field row with a HyQReal-like
+    /// robot.
+    #[command(after_help = EXIT_CODES)]
+    Sim(sim::SimArgs),
+    /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
+    /// camera optical frame, quality) and DIR/overlay.png.
+    #[command(after_help = EXIT_CODES)]
+    Detect(detect::DetectArgs),
+    /// Segment images with the trunk model: DIR/<stem>_mask.png (0 / 255) at each image's size.
+    #[command(after_help = EXIT_CODES)]
+    Segment(segment::SegmentArgs),
+    /// Evaluate the trunk model on a folder of *.jpg + *_mask.png pairs: pixel IoU, precision,
+    /// recall, and instance recall.
+    #[command(after_help = EXIT_CODES)]
+    SegEval(seg_eval::SegEvalArgs),
+    /// Render random vineyard scenes with ground-truth masks (synthetic training data):
+    /// DIR/scene-NNNNN.jpg, _mask.png (0 / 255) and _depth.png (16-bit mm).
+    #[command(after_help = EXIT_CODES)]
+    RenderScenes(render_scenes::RenderScenesArgs),
+    /// Replay an event log (`.vplog`, from `sim --record`) through the navigator, as the
+    /// firmware does, and write the command stream it produces.
+    #[command(after_help = EXIT_CODES)]
+    Replay(replay::ReplayArgs),
+    /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
+    /// change.
+    #[command(after_help = EXIT_CODES)]
+    Scenarios(scenarios::ScenariosArgs),
+    /// Feed a fixed vineyard row of noisy observations through the core and print the trunks,
+    /// the row and the waypoints it finds.
+    #[command(after_help = EXIT_CODES)]
+    Demo(demo::DemoArgs),
+}
+
+/// Why a subcommand failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CliError {
+    /// What was given is wrong; nothing was done (exit code 2).
+    Usage(String),
+    /// The work failed on valid input (exit code 1).
+    Runtime(String),
+}
+
+impl CliError {
+    /// The process exit code: 2 for a usage error, 1 for a runtime failure.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Usage(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (CliError::Usage(m) | CliError::Runtime(m)) = self;
+        // One line, whatever the cause printed.
+        let line: Vec<&str> = m.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        f.write_str(&line.join("; "))
+    }
+}
+
+impl std::error::Error for CliError {}
+
+/// Shorthands: a usage error, a runtime failure.
+pub(crate) fn usage(m: impl Into<String>) -> CliError {
+    CliError::Usage(m.into())
+}
+
+pub(crate) fn runtime(m: impl Into<String>) -> CliError {
+    CliError::Runtime(m.into())
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Sim(a) => sim::run(&a),
+        Command::Detect(a) => detect::run(&a),
+        Command::Segment(a) => segment::run(&a),
+        Command::SegEval(a) => seg_eval::run(&a),
+        Command::RenderScenes(a) => render_scenes::run(&a),
+        Command::Replay(a) => replay::run(&a),
+        Command::Scenarios(a) => scenarios::run(&a),
+        Command::Demo(a) => demo::run(&a),
+    }
+}
+
+/// The shipped trunk model, or the one at `path` (a path that does not load is bad input).
+pub(crate) fn load_model(
+    path: Option<&std::path::Path>,
+) -> Result<vinepilot_perception::onnx::OnnxSegmenter, CliError> {
+    use vinepilot_perception::onnx::OnnxSegmenter;
+    match path {
+        Some(p) => OnnxSegmenter::from_path(p).map_err(usage),
+        // The shipped model is part of the binary: failing to load it is not the user's input.
+        None => OnnxSegmenter::shipped().map_err(runtime),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn the_exit_code_is_chosen_by_the_kind_and_the_message_is_one_line() {
+        assert_eq!(usage("x").exit_code(), 2);
+        assert_eq!(runtime("x").exit_code(), 1);
+        assert_eq!(usage("a\n\n  b\n").to_string(), "a; b");
+        let e = Cli::try_parse_from(["vinepilot", "demo", "--spacing-m=-1"]).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+    }
+}

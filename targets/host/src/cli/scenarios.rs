@@ -1,0 +1,49 @@
+//! `vinepilot scenarios`: the built-in scenarios, listed or printed.
+
+use super::{CliError, usage};
+use clap::Subcommand;
+use vinepilot_sim::scenario;
+
+/// The flags of `vinepilot scenarios`.
+#[derive(clap::Args, Debug)]
+pub struct ScenariosArgs {
+    #[command(subcommand)]
+    action: Option<ScenariosAction>,
+}
+
+/// `vinepilot scenarios ...`
+#[derive(Subcommand, Debug)]
+enum ScenariosAction {
+    /// Print a built-in scenario's TOML.
+    Show {
+        /// The scenario's name.
+        name: String,
+    },
+}
+
+/// Runs `vinepilot scenarios`.
+pub fn run(a: &ScenariosArgs) -> Result<(), CliError> {
+    match &a.action {
+        None => {
+            for (name, text) in scenario::BUILT_IN {
+                let d = scenario::Scenario::parse(text, name)
+                    .map(|s| s.description)
+                    .unwrap_or_default();
+                println!("{name:<16} {d}");
+            }
+            Ok(())
+        }
+        Some(ScenariosAction::Show { name }) => {
+            let (_, text) = scenario::BUILT_IN
+                .iter()
+                .find(|(n, _)| n == name)
+                .ok_or_else(|| {
+                    usage(format!(
+                        "no built-in scenario `{name}`; `vinepilot scenarios` lists them"
+                    ))
+                })?;
+            print!("{text}");
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,89 @@
+//! `vinepilot sim`: runs a scenario's trials (or both methods' with `--compare`), writes
+//! DIR/report.json and DIR/map.svg, prints the summary, and records the first trial's events
+//! with `--record`.
+
+use super::values::Profile;
+use super::{CliError, runtime, usage};
+use crate::{report, run};
+use std::path::PathBuf;
+use vinepilot_sim::scenario;
+
+/// The flags of `vinepilot sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// A built-in scenario name (see `vinepilot scenarios`) or a scenario TOML file.
+    #[arg(long, default_value = scenario::DEFAULT)]
+    scenario: String,
+    /// Trials to run (default: the scenario's own count).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    trials: Option<u32>,
+    /// Seed of the run (default: the scenario's own); trial i runs with a seed derived from it.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Algorithm variants of the core.
+    #[arg(long, value_enum, default_value_t = Profile::Robust)]
+    profile: Profile,
+    /// Run the same scenario and seeds with both profiles and print them side by side
+    /// (writes DIR/paper/ and DIR/robust/).
+    #[arg(long)]
+    compare: bool,
+    /// Output directory.
+    #[arg(long, default_value = "vinepilot-out")]
+    out: PathBuf,
+    /// Worker threads (0 = one per core). The report is identical for any count.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Leave wall-clock timing out of report.json (then the file is a pure function of
+    /// scenario, profile and seed).
+    #[arg(long)]
+    no_timing: bool,
+    /// Also record what the navigator was fed in the run's first trial as an event log
+    /// (`.vplog`), for `vinepilot replay` and the firmware.
+    #[arg(long, value_name = "FILE", conflicts_with = "compare")]
+    record: Option<PathBuf>,
+}
+
+/// Runs `vinepilot sim`.
+pub fn run(a: &SimArgs) -> Result<(), CliError> {
+    let sc = scenario::Scenario::load(&a.scenario).map_err(|e| usage(e.to_string()))?;
+    let profiles: Vec<Profile> = if a.compare {
+        vec![Profile::Paper, Profile::Robust]
+    } else {
+        vec![a.profile]
+    };
+    let mut reports = Vec::new();
+    for p in profiles {
+        let spec = run::RunSpec {
+            scenario: &sc,
+            profile: p.name(),
+            config: p.config(),
+            trials: a.trials.unwrap_or(sc.trials),
+            seed: a.seed.unwrap_or(sc.seed),
+            threads: a.threads,
+            timing: !a.no_timing,
+            progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        };
+        let (report, trials) = run::run(&spec).map_err(runtime)?;
+        let dir = if a.compare {
+            a.out.join(p.name())
+        } else {
+            a.out.clone()
+        };
+        run::write_outputs(&dir, &report, &trials).map_err(runtime)?;
+        reports.push((report, dir));
+        if let Some(path) = &a.record {
+            let msg = crate::vplog::record_first_trial(&spec, path).map_err(runtime)?;
+            println!("{msg}");
+        }
+    }
+    let refs: Vec<&report::Report> = reports.iter().map(|(r, _)| r).collect();
+    print!("{}", run::summary(&refs));
+    for (_, dir) in &reports {
+        println!(
+            "wrote {} and {}",
+            dir.join("report.json").display(),
+            dir.join("map.svg").display()
+        );
+    }
+    Ok(())
+}
