@@ -1,7 +1,7 @@
 //! `vinepilot demo`: a fixed row of noisy observations through the core, and what it finds.
 
+use super::error::{CliError, runtime};
 use super::values::{Profile, non_negative_metres, positive_metres};
-use super::{CliError, runtime};
 
 /// The flags of `vinepilot demo`.
 #[derive(clap::Args, Debug)]

@@ -1,8 +1,8 @@
 //! `vinepilot detect`: the trunks of one RGB-D frame (perception's `find_trunks` with the
 //! chosen segmenter), written as DIR/trunks.json and DIR/overlay.png.
 
+use super::error::{CliError, load_model, runtime, usage};
 use super::values::{positive_scale, share_f32};
-use super::{CliError, load_model, runtime, usage};
 use std::path::PathBuf;
 use vinepilot_core::Config;
 use vinepilot_perception::{self as perception, Rgb, colour::ColourSegmenter, io};

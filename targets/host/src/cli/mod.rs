@@ -11,6 +11,7 @@
 
 mod demo;
 mod detect;
+pub mod error;
 mod render_scenes;
 mod replay;
 mod scenarios;
@@ -19,10 +20,9 @@ mod segment;
 mod sim;
 pub mod values;
 
-use clap::{Parser, Subcommand};
+pub use error::{CliError, EXIT_CODES};
 
-/// The exit-code rule, as `--help` shows it.
-pub const EXIT_CODES: &str = "Exit codes: 0 success; 2 bad input (an argument, a file that cannot be read or does not parse, a name that does not exist, an output path that cannot be used), nothing done; 1 the work failed on valid input.";
+use clap::{Parser, Subcommand};
 
 /// Vineyard navigation for legged robots: RGB-D trunk detections to waypoints that stop the
 /// robot abreast of every vine.
@@ -69,45 +69,6 @@ enum Command {
     Demo(demo::DemoArgs),
 }
 
-/// Why a subcommand failed.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum CliError {
-    /// What was given is wrong; nothing was done (exit code 2).
-    Usage(String),
-    /// The work failed on valid input (exit code 1).
-    Runtime(String),
-}
-
-impl CliError {
-    /// The process exit code: 2 for a usage error, 1 for a runtime failure.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            CliError::Usage(_) => 2,
-            CliError::Runtime(_) => 1,
-        }
-    }
-}
-
-impl std::fmt::Display for CliError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (CliError::Usage(m) | CliError::Runtime(m)) = self;
-        // One line, whatever the cause printed.
-        let line: Vec<&str> = m.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-        f.write_str(&line.join("; "))
-    }
-}
-
-impl std::error::Error for CliError {}
-
-/// Shorthands: a usage error, a runtime failure.
-pub(crate) fn usage(m: impl Into<String>) -> CliError {
-    CliError::Usage(m.into())
-}
-
-pub(crate) fn runtime(m: impl Into<String>) -> CliError {
-    CliError::Runtime(m.into())
-}
-
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
@@ -122,21 +83,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
-/// The shipped trunk model, or the one at `path` (a path that does not load is bad input).
-pub(crate) fn load_model(
-    path: Option<&std::path::Path>,
-) -> Result<vinepilot_perception::onnx::OnnxSegmenter, CliError> {
-    use vinepilot_perception::onnx::OnnxSegmenter;
-    match path {
-        Some(p) => OnnxSegmenter::from_path(p).map_err(usage),
-        // The shipped model is part of the binary: failing to load it is not the user's input.
-        None => OnnxSegmenter::shipped().map_err(runtime),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::error::{runtime, usage};
     use clap::CommandFactory;
 
     #[test]

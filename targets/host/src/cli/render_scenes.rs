@@ -1,8 +1,8 @@
 //! `vinepilot render-scenes`: random vineyard scenes with ground-truth masks and depth, the
 //! synthetic training data.
 
+use super::error::{CliError, runtime};
 use super::values::share;
-use super::{CliError, runtime};
 use std::path::PathBuf;
 
 /// The flags of `vinepilot render-scenes`.

@@ -1,7 +1,7 @@
 //! `vinepilot replay`: an event log through the navigator, as the firmware runs it, and the
 //! command stream it produces (optionally compared with another).
 
-use super::{CliError, usage};
+use super::error::{CliError, usage};
 use std::path::PathBuf;
 
 /// The flags of `vinepilot replay`.

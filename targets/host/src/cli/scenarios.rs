@@ -1,6 +1,6 @@
 //! `vinepilot scenarios`: the built-in scenarios, listed or printed.
 
-use super::{CliError, usage};
+use super::error::{CliError, usage};
 use clap::Subcommand;
 use vinepilot_sim::scenario;
 

@@ -1,6 +1,6 @@
 //! `vinepilot seg-eval`: the trunk model against a folder of images and their masks.
 
-use super::{CliError, load_model, usage};
+use super::error::{CliError, load_model, usage};
 use std::path::PathBuf;
 
 /// The flags of `vinepilot seg-eval`.

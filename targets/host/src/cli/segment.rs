@@ -1,7 +1,7 @@
 //! `vinepilot segment`: each image through the trunk model, written as DIR/<stem>_mask.png
 //! (0 / 255) at the image's own size.
 
-use super::{CliError, load_model, runtime, usage};
+use super::error::{CliError, load_model, runtime, usage};
 use std::path::PathBuf;
 use vinepilot_perception::{Rgb, Segmenter, io};
 

@@ -2,8 +2,8 @@
 //! DIR/report.json and DIR/map.svg, prints the summary, and records the first trial's events
 //! with `--record`.
 
+use super::error::{CliError, runtime, usage};
 use super::values::Profile;
-use super::{CliError, runtime, usage};
 use crate::{report, run};
 use std::path::PathBuf;
 use vinepilot_sim::scenario;
