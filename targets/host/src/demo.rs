@@ -102,7 +102,7 @@ pub fn run(row_spec: &DemoRow, cfg: &Config) -> Result<DemoResult, String> {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "vinepilot demo: {} vines a side, {:.2} m apart, aisle {:.2} m, {} frames, noise ±{:.3} m, profile {:?}",
+        "vinepilot demo: {} vines a side, {:.2} m apart, aisle {:.2} m, {} frames, noise ±{:.3} m, method {:?}",
         row_spec.vines,
         row_spec.spacing_m,
         row_spec.aisle_m,

@@ -65,8 +65,8 @@ pub fn draw(
     let mut chart = ChartBuilder::on(&top)
         .caption(
             format!(
-                "{} ({} profile), trial 0: top view",
-                report.scenario, report.profile
+                "{} ({} method), trial 0: top view",
+                report.scenario, report.method
             ),
             ("sans-serif", 22),
         )

@@ -143,8 +143,8 @@ pub struct Report {
     pub schema: &'static str,
     /// Scenario name.
     pub scenario: String,
-    /// `robust` or `paper`.
-    pub profile: String,
+    /// The method: `robust` or `paper`.
+    pub method: String,
     /// The simulated robot (`aliengo`, `hyqreal`).
     pub robot: String,
     /// Its body length, metres.
@@ -202,10 +202,10 @@ pub struct PerceptionReport {
 }
 
 impl Report {
-    /// Aggregates `trials` (with their seeds) of `scenario` under `profile`.
+    /// Aggregates `trials` (with their seeds) of `scenario` with `method`.
     pub fn build(
         scenario: &Scenario,
-        profile: &str,
+        method: &str,
         seed: u64,
         trials: &[(u64, Trial)],
         timing: Option<Timing>,
@@ -288,11 +288,11 @@ impl Report {
         Report {
             schema: SCHEMA,
             scenario: scenario.name.clone(),
-            profile: profile.to_string(),
-            robot: crate::sim::robot::Profile::of(scenario.robot)
+            method: method.to_string(),
+            robot: vinepilot_sim::robot::RobotModel::of(scenario.robot)
                 .name
                 .to_string(),
-            robot_length_m: crate::sim::robot::Profile::of(scenario.robot).length_m,
+            robot_length_m: vinepilot_sim::robot::RobotModel::of(scenario.robot).length_m,
             seed,
             trials: trials.len() as u32,
             vines_total: per_vine.len(),

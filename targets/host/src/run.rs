@@ -17,9 +17,9 @@ use vinepilot_sim::{MakeDetector, Trial};
 pub struct RunSpec<'a> {
     /// The scenario.
     pub scenario: &'a Scenario,
-    /// `paper` or `robust`.
-    pub profile: &'a str,
-    /// The core configuration of that profile.
+    /// The method: `paper` or `robust`.
+    pub method: &'a str,
+    /// The core configuration of that method.
     pub config: Config,
     /// Trials.
     pub trials: u32,
@@ -55,7 +55,7 @@ pub fn run(spec: &RunSpec<'_>) -> Result<(Report, Vec<(u64, Trial)>), String> {
                 .unwrap_or(ProgressStyle::default_bar())
                 .progress_chars("=> "),
         );
-        b.set_message(format!("{} ({})", spec.scenario.name, spec.profile));
+        b.set_message(format!("{} ({})", spec.scenario.name, spec.method));
         b
     } else {
         ProgressBar::hidden()
@@ -78,7 +78,7 @@ pub fn run(spec: &RunSpec<'_>) -> Result<(Report, Vec<(u64, Trial)>), String> {
         wall_s: (wall * 1e4).round() / 1e4,
         vines_per_s: (vines as f64 / wall.max(1e-9)).round(),
     });
-    let report = Report::build(spec.scenario, spec.profile, spec.seed, &trials, timing);
+    let report = Report::build(spec.scenario, spec.method, spec.seed, &trials, timing);
     Ok((report, trials))
 }
 
@@ -105,7 +105,7 @@ pub fn summary(reports: &[&Report]) -> String {
     let mut s = String::new();
     let head: Vec<String> = reports
         .iter()
-        .map(|r| format!("{} / {}", r.scenario, r.profile))
+        .map(|r| format!("{} / {}", r.scenario, r.method))
         .collect();
     let w = head.iter().map(String::len).max().unwrap_or(10).max(28);
     s.push_str(&format!("{:<22}", ""));

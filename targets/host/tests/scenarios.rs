@@ -16,7 +16,7 @@ use vinepilot_core::mission::StateId;
 fn spec(s: &Scenario, threads: usize) -> RunSpec<'_> {
     RunSpec {
         scenario: s,
-        profile: "robust",
+        method: "robust",
         config: Config::robust(),
         trials: s.trials,
         seed: s.seed,

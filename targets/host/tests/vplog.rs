@@ -93,7 +93,7 @@ fn sim_record_then_replay_from_the_command_line() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("differs from the host's stream"));
-    // --record cannot be combined with --compare (two profiles, one log).
+    // --record cannot be combined with --compare (two methods, one log).
     let o = vinepilot(&["sim", "--compare", "--record", ls]);
     assert_eq!(o.status.code(), Some(2));
 }

@@ -16,7 +16,7 @@
 //! the robot. The `render` detector ([`super::rendered`]) plugs in at the same [`Detector`] seam.
 
 use crate::rng::Rng;
-use crate::robot::Profile;
+use crate::robot::RobotModel;
 use crate::scenario::{Camera, ObjectKind};
 use crate::world::Truth;
 use vinepilot_core::camera::Intrinsics;
@@ -77,7 +77,7 @@ pub struct Oracle<'a> {
     /// The camera and detector parameters.
     pub camera: &'a Camera,
     /// The robot (camera intrinsics and mount).
-    pub profile: &'a Profile,
+    pub model: &'a RobotModel,
     /// The core's depth configuration.
     pub depth: &'a DepthConfig,
     /// True while a camera-loss fault blinds the camera.
@@ -86,20 +86,20 @@ pub struct Oracle<'a> {
 }
 
 impl<'a> Oracle<'a> {
-    /// An oracle for `truth` seen with `camera` on `profile`.
+    /// An oracle for `truth` seen with `camera` on `model`.
     pub fn new(
         truth: &'a Truth,
         camera: &'a Camera,
-        profile: &'a Profile,
+        model: &'a RobotModel,
         depth: &'a DepthConfig,
     ) -> Self {
         Self {
             truth,
             camera,
-            profile,
+            model,
             depth,
             blind: false,
-            mount: profile.mount(),
+            mount: model.mount(),
         }
     }
 
@@ -117,7 +117,7 @@ impl<'a> Oracle<'a> {
         cam_pose: &CameraPose,
         rng: &mut Rng,
     ) -> Option<Observation> {
-        let cam = &self.profile.camera;
+        let cam = &self.model.camera;
         let (u0, v0) = (
             (u.round() as i64) - PATCH as i64 / 2,
             (v.round() as i64) - PATCH as i64 / 2,
@@ -194,7 +194,7 @@ impl Detector for Oracle<'_> {
             return f;
         };
         let c = self.camera;
-        let cam = &self.profile.camera;
+        let cam = &self.model.camera;
         let (x, y, yaw) = truth_pose;
         let (cy, sy) = (yaw.cos(), yaw.sin());
         let to_cam = self.mount.inverse();

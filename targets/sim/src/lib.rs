@@ -6,7 +6,7 @@
 //!
 //! Modules, lowest first: [`rng`] (seeded draws), [`scenario`] (scenario files), [`world`] (the
 //! vineyard and its ground truth), [`robot`] (body, camera mount, walking and odometry
-//! profiles), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
+//! models), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
 //! and [`rendered`] (the `render` detector), [`trial`] (one trial and its scoring) and [`run`]
 //! (trials in parallel).
 #![deny(unsafe_code)]

@@ -14,7 +14,7 @@
 use crate::detector::{Detector, Frame};
 use crate::render::{DepthModel, Look, Renderer, scaled};
 use crate::rng::Rng;
-use crate::robot::Profile;
+use crate::robot::RobotModel;
 use crate::scenario::{Camera, ObjectKind};
 use crate::world::Truth;
 use vinepilot_core::camera::Intrinsics;
@@ -74,23 +74,23 @@ pub struct Rendered<'a> {
 }
 
 impl<'a> Rendered<'a> {
-    /// A rendering detector for `truth` seen with `camera` on `profile`, running the trunk
+    /// A rendering detector for `truth` seen with `camera` on `model`, running the trunk
     /// detector that `make` builds for the rendered images' intrinsics.
     pub fn new(
         truth: &'a Truth,
         camera: &'a Camera,
-        profile: &'a Profile,
+        model: &'a RobotModel,
         depth_cfg: &'a DepthConfig,
         seed: u64,
         make: MakeDetector<'_>,
     ) -> Result<Self, String> {
-        let cam = scaled(&profile.camera, camera.render_width_px);
+        let cam = scaled(&model.camera, camera.render_width_px);
         let detector = make(&cam)?;
         Ok(Self {
             truth,
             camera,
             depth_cfg,
-            mount: profile.mount(),
+            mount: model.mount(),
             cam,
             renderer: Renderer::new(&truth.things, seed),
             detector,

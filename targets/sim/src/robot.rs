@@ -1,4 +1,4 @@
-//! Robot profiles: camera, its mount, walking and odometry models, and the arm offset `d`.
+//! Robot models: camera, its mount, walking and odometry models, and the arm offset `d`.
 //!
 //! The numbers are nominal (`docs/scenarios.md`, "Robots"): the paper gives the robots' sizes
 //! and cameras and the measured arrival errors (Aliengo 3.4 ± 2.2 cm, HyQReal 21.5 ± 17.6 cm),
@@ -10,7 +10,7 @@ use vinepilot_core::geometry::Transform;
 
 /// Everything the simulator needs to know about a robot.
 #[derive(Clone, Copy, Debug)]
-pub struct Profile {
+pub struct RobotModel {
     /// Name in reports.
     pub name: &'static str,
     /// Body length, metres.
@@ -35,11 +35,11 @@ pub struct Profile {
     pub offset_d_m: f32,
 }
 
-impl Profile {
-    /// The profile of `kind`.
-    pub fn of(kind: RobotKind) -> Profile {
+impl RobotModel {
+    /// The model of `kind`.
+    pub fn of(kind: RobotKind) -> RobotModel {
         match kind {
-            RobotKind::Aliengo => Profile {
+            RobotKind::Aliengo => RobotModel {
                 name: "aliengo",
                 length_m: 0.61,
                 camera: Intrinsics::realsense_d435_640x480(),
@@ -52,7 +52,7 @@ impl Profile {
                 drift_scale: 0.005,
                 offset_d_m: 0.6,
             },
-            RobotKind::Hyqreal => Profile {
+            RobotKind::Hyqreal => RobotModel {
                 name: "hyqreal",
                 length_m: 1.3,
                 camera: Intrinsics::zed_hd720(),
@@ -71,6 +71,6 @@ impl Profile {
     /// The `camera_optical → base_link` transform.
     pub fn mount(&self) -> Transform {
         Transform::camera_mount(self.mount_xyz, self.mount_pitch)
-            .expect("the profiles' mounts are finite constants")
+            .expect("the models' mounts are finite constants")
     }
 }

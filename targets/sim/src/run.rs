@@ -2,7 +2,7 @@
 //! result is the same for any number of threads.
 
 use crate::rendered::MakeDetector;
-use crate::robot::Profile;
+use crate::robot::RobotModel;
 use crate::scenario::Scenario;
 use crate::trial::{Trial, run_trial};
 use rayon::prelude::*;
@@ -15,10 +15,10 @@ pub fn trial_seed(seed: u64, i: u32) -> u64 {
     g.next_u64()
 }
 
-/// The configuration a scenario's trials run with: the profile's preset with the robot's `d`.
+/// The configuration a scenario's trials run with: the method's preset (`Config::paper()` or `Config::robust()`) with the robot's `d`.
 pub fn config_for(scenario: &Scenario, base: Config) -> Config {
     let mut c = base;
-    c.waypoint.offset_d_m = Profile::of(scenario.robot).offset_d_m;
+    c.waypoint.offset_d_m = RobotModel::of(scenario.robot).offset_d_m;
     c
 }
 

@@ -326,19 +326,19 @@ impl Fault {
     }
 }
 
-/// Odometry drift that overrides the robot profile's (`docs/scenarios.md`, "Robots"). Each
+/// Odometry drift that overrides the robot model's (`docs/scenarios.md`, "Robots"). Each
 /// trial draws its own heading bias and scale error from these standard deviations.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Odometry {
     /// Standard deviation of the per-trial heading bias, radians per metre walked (the
-    /// profile's when absent).
+    /// model's when absent).
     #[serde(
         deserialize_with = "non_negative_opt",
         skip_serializing_if = "Option::is_none"
     )]
     pub heading_drift_rad_per_m: Option<f64>,
-    /// Standard deviation of the per-trial scale error, a fraction (0.01 = 1 %; the profile's
+    /// Standard deviation of the per-trial scale error, a fraction (0.01 = 1 %; the model's
     /// when absent).
     #[serde(
         deserialize_with = "non_negative_opt",
@@ -385,7 +385,7 @@ pub struct Scenario {
     /// The task.
     #[serde(default)]
     pub task: Task,
-    /// Odometry drift, overriding the robot profile's.
+    /// Odometry drift, overriding the robot model's.
     #[serde(default)]
     pub odometry: Odometry,
     /// Faults on a schedule.

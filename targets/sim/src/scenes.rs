@@ -2,13 +2,13 @@
 //! trunk model's training data (`vinepilot render-scenes`, used by `tools/train/train.py`).
 //!
 //! Each scene draws a random vineyard (spacing, aisle width, posts, jitter, missing vines), a
-//! random robot (camera and mount of either profile), a random pose in the first aisle (looking
+//! random robot (camera and mount of either robot model), a random pose in the first aisle (looking
 //! along the row, or turned toward it for close-ups like the real thumbnails), and a random
 //! [`Look`]: sun, exposure, fog, motion blur, grass. Everything comes from the scene's seed, so
 //! a scene set is reproducible.
 
 use super::render::{DepthModel, Image, Look, Renderer, scaled};
-use super::robot::Profile;
+use super::robot::RobotModel;
 use super::world::Truth;
 use crate::rng::Rng;
 use crate::scenario::{RobotKind, World};
@@ -48,12 +48,12 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         ..World::default()
     };
     let truth = Truth::build(&world, &mut SplitMix64::new(rng.bits()));
-    let profile = Profile::of(if rng.unit() < 0.5 {
+    let model = RobotModel::of(if rng.unit() < 0.5 {
         RobotKind::Aliengo
     } else {
         RobotKind::Hyqreal
     });
-    let cam = scaled(&profile.camera, opt.width_px);
+    let cam = scaled(&model.camera, opt.width_px);
     let (sx, sy, syaw) = truth.aisles[0].start;
     let along = u(&mut rng, 1.0, 7.0);
     // Looking along the row most of the time, turned toward the row for close-ups otherwise.
@@ -94,7 +94,7 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
     };
     Renderer::new(&truth.things, rng.bits()).render(
         &cam,
-        &profile.mount(),
+        &model.mount(),
         pose,
         &look,
         &sensor,

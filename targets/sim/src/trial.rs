@@ -9,12 +9,12 @@
 //! tool. When a row is complete and aisles remain, the operator walks the robot round the
 //! headland into the next aisle and presses `Start` again. The trial ends in `RowComplete` after
 //! the last aisle, in `EStopped`, or at `max_time_s`. Everything random comes from the trial's
-//! seed, so a trial is a pure function of (scenario, profile, seed).
+//! seed, so a trial is a pure function of (scenario, model, seed).
 
 use crate::detector::{Detector, Oracle};
 use crate::rendered::MakeDetector;
 use crate::rng::Rng;
-use crate::robot::Profile;
+use crate::robot::RobotModel;
 use crate::scenario::{DetectorKind, FaultKind, Scenario};
 use crate::world::Truth;
 use std::collections::BTreeMap;
@@ -37,7 +37,7 @@ pub struct Walker {
     failing: u32,
     fail_timer_ms: u64,
     status: MotionStatus,
-    profile: Profile,
+    model: RobotModel,
     scale: f64,
     yaw_bias_per_m: f64,
     rng: Rng,
@@ -47,10 +47,10 @@ pub struct Walker {
 }
 
 impl Walker {
-    fn new(start: (f64, f64, f64), profile: Profile, rng: &mut Rng) -> Self {
+    fn new(start: (f64, f64, f64), model: RobotModel, rng: &mut Rng) -> Self {
         let mut own = Rng(rng.fork());
-        let scale = 1.0 + own.gauss() * profile.drift_scale;
-        let yaw_bias_per_m = own.gauss() * profile.drift_yaw_per_m;
+        let scale = 1.0 + own.gauss() * model.drift_scale;
+        let yaw_bias_per_m = own.gauss() * model.drift_yaw_per_m;
         Self {
             truth: start,
             odom: start,
@@ -58,7 +58,7 @@ impl Walker {
             failing: 0,
             fail_timer_ms: 0,
             status: MotionStatus::Idle,
-            profile,
+            model,
             scale,
             yaw_bias_per_m,
             rng: own,
@@ -91,7 +91,7 @@ impl Walker {
         let (ox, oy, oyaw) = self.odom;
         let (dx, dy) = (gx - ox, gy - oy);
         let dist = dx.hypot(dy);
-        let step = (self.profile.speed_mps * dt_s).min(dist);
+        let step = (self.model.speed_mps * dt_s).min(dist);
         let (mx, my) = if dist > 1e-9 {
             (dx / dist * step, dy / dist * step)
         } else {
@@ -99,8 +99,8 @@ impl Walker {
         };
         let dyaw = vinepilot_core::geometry::wrap_angle((gyaw - oyaw) as f32) as f64;
         let turn = dyaw.clamp(
-            -self.profile.yaw_rate_rps * dt_s,
-            self.profile.yaw_rate_rps * dt_s,
+            -self.model.yaw_rate_rps * dt_s,
+            self.model.yaw_rate_rps * dt_s,
         );
         self.odom = (ox + mx, oy + my, oyaw + turn);
         // The same motion, in the body frame, happens to the true robot with the odometry's errors.
@@ -155,7 +155,7 @@ impl Locomotion for Walker {
         }
         // The walking controller stops near, not at, the goal: arrival error per axis.
         let sigma = if goal.trunk.is_some() {
-            self.profile.arrival_sigma_m
+            self.model.arrival_sigma_m
         } else {
             0.0
         };
@@ -336,7 +336,7 @@ impl std::ops::Deref for Fed<'_> {
     }
 }
 
-/// Runs one trial of `scenario` with `cfg` (the profile's offset `d` already applied) and
+/// Runs one trial of `scenario` with `cfg` (the model's offset `d` already applied) and
 /// `seed`; `make` builds the `render` detector's trunk detector (`None`: the scenario must use
 /// the oracle).
 pub fn run_trial(
@@ -358,19 +358,19 @@ pub fn run_trial_recorded(
 ) -> Result<Trial, String> {
     let mut rng = Rng::new(seed);
     let truth = Truth::build(&scenario.world, &mut rng.fork());
-    let mut profile = Profile::of(scenario.robot);
+    let mut model = RobotModel::of(scenario.robot);
     if let Some(h) = scenario.odometry.heading_drift_rad_per_m {
-        profile.drift_yaw_per_m = h;
+        model.drift_yaw_per_m = h;
     }
     if let Some(k) = scenario.odometry.scale_drift {
-        profile.drift_scale = k;
+        model.drift_scale = k;
     }
     let mut nav = Fed {
         nav: Navigator::new(*cfg)
             .expect("the simulator's configuration is validated before trials run"),
         rec,
     };
-    let mut walker = Walker::new(truth.aisles[0].start, profile, &mut rng);
+    let mut walker = Walker::new(truth.aisles[0].start, model, &mut rng);
     let mut tool = Tool {
         running: None,
         duration: Duration::from_micros((scenario.task.duration_s * 1e6) as u64),
@@ -380,7 +380,7 @@ pub fn run_trial_recorded(
     let (mut oracle, mut rendered) = (None, None);
     let detector: &mut dyn Detector = match scenario.camera.detector {
         DetectorKind::Oracle => {
-            oracle.insert(Oracle::new(&truth, &scenario.camera, &profile, &cfg.depth))
+            oracle.insert(Oracle::new(&truth, &scenario.camera, &model, &cfg.depth))
         }
         DetectorKind::Render => {
             let make = make.ok_or_else(|| {
@@ -392,7 +392,7 @@ pub fn run_trial_recorded(
             rendered.insert(crate::rendered::Rendered::new(
                 &truth,
                 &scenario.camera,
-                &profile,
+                &model,
                 &cfg.depth,
                 seed,
                 make,

@@ -1,14 +1,15 @@
 //! `vinepilot demo`: a fixed row of noisy observations through the core, and what it finds.
 
 use super::error::{CliError, runtime};
-use super::values::{Profile, non_negative_metres, positive_metres};
+use super::values::{Method, non_negative_metres, positive_metres};
 
 /// The flags of `vinepilot demo`.
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
-    /// Algorithm variants.
-    #[arg(long, value_enum, default_value_t = Profile::Robust)]
-    profile: Profile,
+    /// Algorithm variants: the paper's method or the robust one (`--profile` is an older name
+    /// of this option).
+    #[arg(long, value_enum, default_value_t = Method::Robust, alias = "profile")]
+    method: Method,
     /// Vines on each side of the aisle (1–30).
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=30))]
     vines: u32,
@@ -39,7 +40,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
         noise_m: a.noise_m,
         seed: a.seed,
     };
-    let r = crate::demo::run(&spec, &a.profile.config()).map_err(runtime)?;
+    let r = crate::demo::run(&spec, &a.method.config()).map_err(runtime)?;
     print!("{}", r.text);
     println!("\n{}", r.summary());
     Ok(())

@@ -3,7 +3,7 @@
 //! with `--record`.
 
 use super::error::{CliError, runtime, usage};
-use super::values::Profile;
+use super::values::Method;
 use crate::{report, run};
 use std::path::PathBuf;
 use vinepilot_sim::scenario;
@@ -20,10 +20,11 @@ pub struct SimArgs {
     /// Seed of the run (default: the scenario's own); trial i runs with a seed derived from it.
     #[arg(long)]
     seed: Option<u64>,
-    /// Algorithm variants of the core.
-    #[arg(long, value_enum, default_value_t = Profile::Robust)]
-    profile: Profile,
-    /// Run the same scenario and seeds with both profiles and print them side by side
+    /// Algorithm variants of the core: the paper's method as written, or vinepilot's robust
+    /// one (`--profile` is an older name of this option).
+    #[arg(long, value_enum, default_value_t = Method::Robust, alias = "profile")]
+    method: Method,
+    /// Run the same scenario and seeds with both methods and print them side by side
     /// (writes DIR/paper/ and DIR/robust/).
     #[arg(long)]
     compare: bool,
@@ -34,7 +35,7 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Leave wall-clock timing out of report.json (then the file is a pure function of
-    /// scenario, profile and seed).
+    /// scenario, method and seed).
     #[arg(long)]
     no_timing: bool,
     /// Also record what the navigator was fed in the run's first trial as an event log
@@ -46,16 +47,16 @@ pub struct SimArgs {
 /// Runs `vinepilot sim`.
 pub fn run(a: &SimArgs) -> Result<(), CliError> {
     let sc = scenario::Scenario::load(&a.scenario).map_err(|e| usage(e.to_string()))?;
-    let profiles: Vec<Profile> = if a.compare {
-        vec![Profile::Paper, Profile::Robust]
+    let methods: Vec<Method> = if a.compare {
+        vec![Method::Paper, Method::Robust]
     } else {
-        vec![a.profile]
+        vec![a.method]
     };
     let mut reports = Vec::new();
-    for p in profiles {
+    for p in methods {
         let spec = run::RunSpec {
             scenario: &sc,
-            profile: p.name(),
+            method: p.name(),
             config: p.config(),
             trials: a.trials.unwrap_or(sc.trials),
             seed: a.seed.unwrap_or(sc.seed),

@@ -48,29 +48,29 @@ pub fn non_negative_metres(s: &str) -> Result<f32, String> {
     }
 }
 
-/// Which algorithm variants to run.
+/// Which algorithm variants to run: the method (`vinepilot_core::config::Method`).
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum Profile {
+pub enum Method {
     /// The paper's algorithms as written (Algorithm 1, Algorithm 2, eq. (2)).
     Paper,
     /// vinepilot's improved variants (nearest-trunk clustering, mask-median depth, TLS row).
     Robust,
 }
 
-impl Profile {
+impl Method {
     /// The core configuration of the variants.
     pub fn config(self) -> vinepilot_core::Config {
         match self {
-            Profile::Paper => vinepilot_core::Config::paper(),
-            Profile::Robust => vinepilot_core::Config::robust(),
+            Method::Paper => vinepilot_core::Config::paper(),
+            Method::Robust => vinepilot_core::Config::robust(),
         }
     }
 
     /// `paper` or `robust`.
     pub fn name(self) -> &'static str {
         match self {
-            Profile::Paper => "paper",
-            Profile::Robust => "robust",
+            Method::Paper => "paper",
+            Method::Robust => "robust",
         }
     }
 }
