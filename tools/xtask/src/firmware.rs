@@ -23,10 +23,28 @@ fn image() -> PathBuf {
     target_dir().join("thumbv7em-none-eabihf/firmware/vinepilot-firmware")
 }
 
-/// The host binary the test step builds.
+/// The host binary the test step builds (release, the README's main command's profile).
 pub fn host_binary() -> PathBuf {
-    target_dir().join("debug/vinepilot")
+    target_dir().join("release/vinepilot")
 }
+
+/// The workspace's tests, built and run in the release profile: the profile of the README's
+/// main command (`cargo run --release -- sim`), so the two share one build of tract-onnx and
+/// the other heavy dependencies.
+pub const TEST_ARGS: &[&str] = &["test", "--workspace", "--release", "--locked"];
+
+/// Clippy as the compiler of the workspace's own crates in that build, `-D warnings`: the lints
+/// run while the tests compile (what `cargo clippy` does, with `cargo check`, would check every
+/// dependency a second time). Cargo applies `RUSTC_WORKSPACE_WRAPPER` to workspace members
+/// only, so the dependencies' build is the main command's; `CLIPPY_ARGS` is how `cargo clippy`
+/// hands its arguments to `clippy-driver`.
+pub const CLIPPY_ENV: &[(&str, &str)] = &[
+    ("RUSTC_WORKSPACE_WRAPPER", "clippy-driver"),
+    (
+        "CLIPPY_ARGS",
+        "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__",
+    ),
+];
 /// QEMU gets this long per log before it is killed.
 const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
 /// Budgets of `cargo xtask size`, bytes.
@@ -76,9 +94,12 @@ fn build_image() -> Result<(), String> {
 fn build() -> Result<(), String> {
     println!("building the image ({THUMB}, profile firmware) and the host binary");
     build_image()?;
-    // The same build as the test step's (`cargo test --workspace`), so CI builds it once.
+    // The same build as the test step's, so CI builds it once.
     let mut c = cargo();
-    c.args(["test", "--workspace", "--locked", "--no-run"]);
+    c.args(TEST_ARGS).args(["--all-targets", "--no-run"]);
+    for (k, v) in CLIPPY_ENV {
+        c.env(k, v);
+    }
     ok(&mut c, "building the host binary")?;
     Ok(())
 }

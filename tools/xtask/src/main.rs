@@ -1,8 +1,10 @@
 //! `cargo xtask`: the project's automation, one command per job (pattern: RTIC's xtask,
 //! smoltcp's `ci.sh`).
 //!
-//! - `cargo xtask ci`: everything CI checks, in order: format, clippy `-D warnings` on all
-//!   targets, rustdoc `-D warnings` of the no_std crates, the workspace tests, the
+//! - `cargo xtask ci`: everything CI checks, in order: format, the import check, clippy
+//!   `-D warnings` on all targets (as the compiler of the release test build, so the README's
+//!   two commands share one build of tract), rustdoc `-D warnings` of the no_std crates, the
+//!   workspace tests (release), the
 //!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
 //!   defmt build and of the firmware image), `cargo xtask qemu`, `cargo xtask size`, and runs
 //!   of `vinepilot demo` and `vinepilot sim` (2 trials of the default scenario, into
@@ -34,6 +36,14 @@ struct Step {
     hint: &'static str,
 }
 
+impl Step {
+    /// The step with `args` then `more` as its arguments.
+    fn with_args(mut self, args: &[&str], more: &[&str]) -> Self {
+        self.args = args.iter().chain(more).map(|a| a.to_string()).collect();
+        self
+    }
+}
+
 fn step(name: &'static str, args: &[&'static str]) -> Step {
     Step {
         name,
@@ -44,12 +54,11 @@ fn step(name: &'static str, args: &[&'static str]) -> Step {
     }
 }
 
-/// A run of the host binary the test step built (`cargo run` would resolve features apart from
-/// `cargo test --workspace` and build tract a second time).
+/// A run of the host binary the test step built (release).
 fn host_step(name: &'static str, args: &[&'static str]) -> Step {
     Step {
         program: Some(firmware::host_binary()),
-        hint: "the test step builds target/debug/vinepilot",
+        hint: "the test step builds target/release/vinepilot",
         ..step(name, args)
     }
 }
@@ -81,18 +90,15 @@ fn ci_steps() -> Vec<Step> {
     vec![
         step("fmt", &["fmt", "--all", "--", "--check"]),
         step("imports", &["xtask", "imports"]),
-        step(
-            "clippy",
-            &[
-                "clippy",
-                "--workspace",
-                "--all-targets",
-                "--locked",
-                "--",
-                "-D",
-                "warnings",
-            ],
-        ),
+        // Clippy -D warnings on every target of every crate, as the compiler of the release
+        // test build (see `firmware::CLIPPY_ENV`): one build of the dependencies for the README's
+        // two commands.
+        Step {
+            env: firmware::CLIPPY_ENV.to_vec(),
+            hint: "is clippy installed? run `rustup component add clippy`",
+            ..step("clippy", &[])
+        }
+        .with_args(firmware::TEST_ARGS, &["--all-targets", "--no-run"]),
         Step {
             env: vec![("RUSTDOCFLAGS", "-D warnings")],
             ..step(
@@ -108,7 +114,11 @@ fn ci_steps() -> Vec<Step> {
                 ],
             )
         },
-        step("test", &["test", "--workspace", "--locked"]),
+        Step {
+            env: firmware::CLIPPY_ENV.to_vec(),
+            ..step("test", &[])
+        }
+        .with_args(firmware::TEST_ARGS, &[]),
         thumb_step("thumb", "build", false, &[]),
         thumb_step("thumb+defmt", "build", true, &[]),
         thumb_step(
