@@ -443,6 +443,10 @@ pub fn run_trial_recorded(
     let mut t = Instant::ZERO;
     cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
     cmds.extend_from_slice(nav.step(t, &Event::Start));
+    // What the robot's hal answered with an error, as the navigator's events (fed after the
+    // commands of the step are acted on): a goal the locomotion refused fails, a task the tool
+    // refused fails. None is dropped.
+    let mut refused: Vec<Event<'static>> = Vec::new();
     for k in 0..max_steps {
         // Act on what the navigator said.
         for c in cmds.drain(..) {
@@ -473,10 +477,15 @@ pub fn run_trial_recorded(
                             vine,
                         });
                     }
-                    let _ = walker.go_to(&g);
+                    if let Err(e) = walker.go_to(&g) {
+                        out.reasons.push(format!("locomotion refused a goal: {e}"));
+                        refused.push(Event::GoalFailed);
+                    }
                 }
                 Command::Stop => {
-                    let _ = walker.stop();
+                    if let Err(e) = walker.stop() {
+                        out.reasons.push(format!("locomotion refused to stop: {e}"));
+                    }
                 }
                 Command::StartTask(id) => {
                     if let Some(r) = goal_of.get(&id.0)
@@ -487,10 +496,15 @@ pub fn run_trial_recorded(
                             .entry(id.0)
                             .or_insert((walker.truth.0 - ideal.0).hypot(walker.truth.1 - ideal.1));
                     }
-                    let _ = tool.start(id);
+                    if let Err(e) = tool.start(id) {
+                        out.reasons.push(format!("the tool refused a task: {e}"));
+                        refused.push(Event::TaskFailed);
+                    }
                 }
                 Command::AbortTask => {
-                    let _ = tool.abort();
+                    if let Err(e) = tool.abort() {
+                        out.reasons.push(format!("the tool refused to abort: {e}"));
+                    }
                 }
                 Command::Scan => {}
                 Command::Status(s) => {
@@ -506,6 +520,9 @@ pub fn run_trial_recorded(
                     }
                 }
             }
+        }
+        for e in refused.drain(..) {
+            cmds.extend_from_slice(nav.step(t, &e));
         }
         let state = nav.state();
         if state == StateId::EStopped && walker.status == MotionStatus::Idle {
