@@ -148,7 +148,7 @@ pub fn draw(
             trial
                 .goals
                 .iter()
-                .map(|g| Cross::new((g.goal.0, g.goal.1), 6, goal_c.stroke_width(2))),
+                .map(|g| Cross::new(g.goal.xy(), 6, goal_c.stroke_width(2))),
         )?
         .label("waypoints")
         .legend(move |(x, y)| Cross::new((x, y), 5, goal_c.stroke_width(2)));

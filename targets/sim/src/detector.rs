@@ -64,7 +64,7 @@ pub trait Detector {
     fn frame(
         &mut self,
         t: Instant,
-        truth_pose: (f64, f64, f64),
+        truth_pose: crate::pose::SimPose,
         odom_pose: Pose2,
         rng: &mut Rng,
     ) -> Frame;
@@ -181,7 +181,7 @@ impl Detector for Oracle<'_> {
     fn frame(
         &mut self,
         t: Instant,
-        truth_pose: (f64, f64, f64),
+        truth_pose: crate::pose::SimPose,
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
@@ -195,7 +195,7 @@ impl Detector for Oracle<'_> {
         };
         let c = self.camera;
         let cam = &self.model.camera;
-        let (x, y, yaw) = truth_pose;
+        let (x, y, yaw) = (truth_pose.x_m, truth_pose.y_m, truth_pose.yaw_rad);
         let (cy, sy) = (yaw.cos(), yaw.sin());
         let to_cam = self.mount.inverse();
         for (i, th) in self.truth.things.iter().enumerate() {

@@ -12,6 +12,7 @@
 #![deny(unsafe_code)]
 
 pub mod detector;
+pub mod pose;
 pub mod render;
 pub mod rendered;
 pub mod rng;
@@ -22,6 +23,7 @@ pub mod scenes;
 pub mod trial;
 pub mod world;
 
+pub use pose::SimPose;
 pub use rendered::MakeDetector;
 pub use rng::Rng;
 pub use trial::{

@@ -289,12 +289,12 @@ impl Renderer {
         &self,
         cam: &Intrinsics,
         mount: &Transform,
-        pose: (f64, f64, f64),
+        pose: crate::pose::SimPose,
         look: &Look,
         depth: &DepthModel,
         rng: &mut Rng,
     ) -> Image {
-        let (x, y, yaw) = pose;
+        let (x, y, yaw) = (pose.x_m, pose.y_m, pose.yaw_rad);
         let (c, s) = (yaw.cos(), yaw.sin());
         let to_world = |p: Point3| {
             let (bx, by, bz) = (p.x as f64, p.y as f64, p.z as f64);

@@ -125,7 +125,7 @@ impl Detector for Rendered<'_> {
     fn frame(
         &mut self,
         t: Instant,
-        truth_pose: (f64, f64, f64),
+        truth_pose: crate::pose::SimPose,
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
@@ -145,14 +145,7 @@ impl Detector for Rendered<'_> {
         let (Ok(depth), Ok(cam_pose), Ok(true_pose)) = (
             DepthImage::metres(&img.depth, img.width, img.height),
             CameraPose::new(&self.mount, odom),
-            CameraPose::new(
-                &self.mount,
-                Pose2::new(
-                    truth_pose.0 as f32,
-                    truth_pose.1 as f32,
-                    truth_pose.2 as f32,
-                ),
-            ),
+            CameraPose::new(&self.mount, truth_pose.to_core()),
         ) else {
             return f;
         };

@@ -54,7 +54,8 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         RobotKind::Hyqreal
     });
     let cam = scaled(&model.camera, opt.width_px);
-    let (sx, sy, syaw) = truth.aisles[0].start;
+    let s = truth.aisles[0].start;
+    let (sx, sy, syaw) = (s.x_m, s.y_m, s.yaw_rad);
     let along = u(&mut rng, 1.0, 7.0);
     // Looking along the row most of the time, turned toward the row for close-ups otherwise.
     let turn = if rng.unit() < 0.6 {
@@ -63,7 +64,7 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         u(&mut rng, 0.6, 1.5)
     };
     let side = u(&mut rng, -0.4, 0.5);
-    let pose = (
+    let pose = crate::pose::SimPose::new(
         sx + along * syaw.cos() - side * syaw.sin(),
         sy + along * syaw.sin() + side * syaw.cos(),
         syaw + turn,

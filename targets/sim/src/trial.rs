@@ -12,6 +12,7 @@
 //! seed, so a trial is a pure function of (scenario, model, seed).
 
 use crate::detector::{Detector, Oracle};
+use crate::pose::SimPose;
 use crate::rendered::MakeDetector;
 use crate::rng::Rng;
 use crate::robot::RobotModel;
@@ -29,11 +30,12 @@ pub const STEP_MS: u64 = 100;
 
 /// The walking robot: its true pose, its odometry, and the goal it walks to.
 pub struct Walker {
-    /// True pose in the world (x, y metres, yaw radians).
-    pub truth: (f64, f64, f64),
+    /// True pose in the world.
+    pub truth: SimPose,
     /// Odometry pose (what the robot believes), in `odom`.
-    pub odom: (f64, f64, f64),
-    target: Option<(f64, f64, f64)>,
+    pub odom: SimPose,
+    /// The goal it walks to, in `odom`.
+    target: Option<SimPose>,
     failing: u32,
     fail_timer_ms: u64,
     status: MotionStatus,
@@ -47,7 +49,7 @@ pub struct Walker {
 }
 
 impl Walker {
-    fn new(start: (f64, f64, f64), model: RobotModel, rng: &mut Rng) -> Self {
+    fn new(start: SimPose, model: RobotModel, rng: &mut Rng) -> Self {
         let mut own = Rng(rng.fork());
         let scale = 1.0 + own.gauss() * model.drift_scale;
         let yaw_bias_per_m = own.gauss() * model.drift_yaw_per_m;
@@ -67,7 +69,7 @@ impl Walker {
     }
 
     fn odom_pose(&self) -> Pose2 {
-        Pose2::new(self.odom.0 as f32, self.odom.1 as f32, self.odom.2 as f32)
+        self.odom.to_core()
     }
 
     /// Moves for `dt_s` seconds toward the target: the odometry reaches it, the true pose
@@ -85,10 +87,19 @@ impl Walker {
             }
             return;
         }
-        let Some((gx, gy, gyaw)) = self.target else {
+        let Some(SimPose {
+            x_m: gx,
+            y_m: gy,
+            yaw_rad: gyaw,
+        }) = self.target
+        else {
             return;
         };
-        let (ox, oy, oyaw) = self.odom;
+        let SimPose {
+            x_m: ox,
+            y_m: oy,
+            yaw_rad: oyaw,
+        } = self.odom;
         let (dx, dy) = (gx - ox, gy - oy);
         let dist = dx.hypot(dy);
         let step = (self.model.speed_mps * dt_s).min(dist);
@@ -102,14 +113,18 @@ impl Walker {
             -self.model.yaw_rate_rps * dt_s,
             self.model.yaw_rate_rps * dt_s,
         );
-        self.odom = (ox + mx, oy + my, oyaw + turn);
+        self.odom = SimPose::new(ox + mx, oy + my, oyaw + turn);
         // The same motion, in the body frame, happens to the true robot with the odometry's errors.
         let (c, s) = (oyaw.cos(), oyaw.sin());
         let (bx, by) = (c * mx + s * my, -s * mx + c * my);
-        let (tx, ty, tyaw) = self.truth;
+        let SimPose {
+            x_m: tx,
+            y_m: ty,
+            yaw_rad: tyaw,
+        } = self.truth;
         let (tc, ts) = (tyaw.cos(), tyaw.sin());
         let k = self.scale;
-        self.truth = (
+        self.truth = SimPose::new(
             tx + k * (tc * bx - ts * by),
             ty + k * (ts * bx + tc * by),
             tyaw + turn + self.yaw_bias_per_m * step,
@@ -122,11 +137,11 @@ impl Walker {
 
     /// Moves the odometry frame by (`dx`, `dy`) metres: an odometry jump; the robot stays put.
     fn jump(&mut self, dx: f64, dy: f64) {
-        self.odom.0 += dx;
-        self.odom.1 += dy;
+        self.odom.x_m += dx;
+        self.odom.y_m += dy;
         if let Some(t) = &mut self.target {
-            t.0 += dx;
-            t.1 += dy;
+            t.x_m += dx;
+            t.y_m += dy;
         }
     }
 
@@ -142,7 +157,11 @@ impl Walker {
     /// One control step of a slip in progress.
     fn slip_step(&mut self) {
         let Some((left, d)) = self.slip else { return };
-        self.odom = (self.odom.0 + d.0, self.odom.1 + d.1, self.odom.2 + d.2);
+        self.odom = SimPose::new(
+            self.odom.x_m + d.0,
+            self.odom.y_m + d.1,
+            self.odom.yaw_rad + d.2,
+        );
         self.slip = (left > 1).then_some((left - 1, d));
     }
 }
@@ -160,7 +179,7 @@ impl Locomotion for Walker {
             0.0
         };
         let (ex, ey) = (self.rng.gauss() * sigma, self.rng.gauss() * sigma);
-        self.target = Some((
+        self.target = Some(SimPose::new(
             goal.pose.x as f64 + ex,
             goal.pose.y as f64 + ey,
             goal.pose.yaw as f64,
@@ -223,8 +242,8 @@ impl TaskTool for Tool {
 pub struct GoalRecord {
     /// The trunk it serves.
     pub trunk: u32,
-    /// The goal, in the world frame (x, y, yaw).
-    pub goal: (f64, f64, f64),
+    /// The goal, in the world frame.
+    pub goal: SimPose,
     /// The true vine it was matched to (index into the truth), if any within the gate.
     pub vine: Option<usize>,
 }
@@ -291,11 +310,11 @@ pub struct VineResult {
 }
 
 /// The world-frame position of odometry point `p`, given the current true and odometry poses.
-fn odom_to_world(p: (f64, f64), truth: (f64, f64, f64), odom: (f64, f64, f64)) -> (f64, f64) {
-    let d = truth.2 - odom.2;
+fn odom_to_world(p: (f64, f64), truth: SimPose, odom: SimPose) -> (f64, f64) {
+    let d = truth.yaw_rad - odom.yaw_rad;
     let (c, s) = (d.cos(), d.sin());
-    let (dx, dy) = (p.0 - odom.0, p.1 - odom.1);
-    (truth.0 + c * dx - s * dy, truth.1 + s * dx + c * dy)
+    let (dx, dy) = (p.0 - odom.x_m, p.1 - odom.y_m);
+    (truth.x_m + c * dx - s * dy, truth.y_m + s * dx + c * dy)
 }
 
 /// Where a trial's events and the navigator's answers can be recorded (the host's `.vplog`
@@ -458,7 +477,7 @@ pub fn run_trial_recorded(
                             walker.truth,
                             walker.odom,
                         );
-                        let yaw = g.pose.yaw as f64 + (walker.truth.2 - walker.odom.2);
+                        let yaw = g.pose.yaw as f64 + (walker.truth.yaw_rad - walker.odom.yaw_rad);
                         // Which real vine does the goal's trunk stand for?
                         let trunk = nav
                             .table()
@@ -473,7 +492,7 @@ pub fn run_trial_recorded(
                         let vine = nearest_target(&truth, tw, gate);
                         goal_of.entry(id.0).or_insert(GoalRecord {
                             trunk: id.0,
-                            goal: (w.0, w.1, yaw),
+                            goal: SimPose::new(w.0, w.1, yaw),
                             vine,
                         });
                     }
@@ -492,9 +511,9 @@ pub fn run_trial_recorded(
                         && let Some(v) = r.vine
                     {
                         let ideal = truth.ideal_goal(&truth.things[v], offset_d);
-                        arrival
-                            .entry(id.0)
-                            .or_insert((walker.truth.0 - ideal.0).hypot(walker.truth.1 - ideal.1));
+                        arrival.entry(id.0).or_insert(
+                            (walker.truth.x_m - ideal.x_m).hypot(walker.truth.y_m - ideal.y_m),
+                        );
                     }
                     if let Err(e) = tool.start(id) {
                         out.reasons.push(format!("the tool refused a task: {e}"));
@@ -536,17 +555,17 @@ pub fn run_trial_recorded(
             // The operator walks the robot round the headland into the next aisle.
             let a = truth.aisles[aisle];
             let (dx, dy, dyaw) = (
-                a.start.0 - walker.truth.0,
-                a.start.1 - walker.truth.1,
-                a.start.2 - walker.truth.2,
+                a.start.x_m - walker.truth.x_m,
+                a.start.y_m - walker.truth.y_m,
+                a.start.yaw_rad - walker.truth.yaw_rad,
             );
-            let d = walker.odom.2 - walker.truth.2;
+            let d = walker.odom.yaw_rad - walker.truth.yaw_rad;
             let (c, s) = (d.cos(), d.sin());
             walker.truth = a.start;
-            walker.odom = (
-                walker.odom.0 + c * dx - s * dy,
-                walker.odom.1 + s * dx + c * dy,
-                walker.odom.2 + dyaw,
+            walker.odom = SimPose::new(
+                walker.odom.x_m + c * dx - s * dy,
+                walker.odom.y_m + s * dx + c * dy,
+                walker.odom.yaw_rad + dyaw,
             );
             t = t + Duration::from_secs(20);
             cmds.extend_from_slice(nav.step(t, &Event::Pose(walker.odom_pose())));
@@ -619,8 +638,8 @@ pub fn run_trial_recorded(
         // Every control step already fed a pose, which runs the failsafe arbiter as a tick does;
         // a separate Tick would add nothing.
         if k % (500 / STEP_MS) == 0 {
-            out.path_true.push((walker.truth.0, walker.truth.1));
-            out.path_odom.push((walker.odom.0, walker.odom.1));
+            out.path_true.push(walker.truth.xy());
+            out.path_odom.push(walker.odom.xy());
             note_trunks(&nav, &walker, &mut seen);
         }
     }
@@ -677,9 +696,11 @@ pub fn run_trial_recorded(
         };
         for g in goal_of.values().filter(|g| g.vine == Some(vi)) {
             res.waypoint_error_m
-                .get_or_insert((g.goal.0 - ideal.0).hypot(g.goal.1 - ideal.1));
+                .get_or_insert((g.goal.x_m - ideal.x_m).hypot(g.goal.y_m - ideal.y_m));
             res.yaw_error_rad.get_or_insert(
-                (vinepilot_core::geometry::wrap_angle((g.goal.2 - ideal.2) as f32) as f64).abs(),
+                (vinepilot_core::geometry::wrap_angle((g.goal.yaw_rad - ideal.yaw_rad) as f32)
+                    as f64)
+                    .abs(),
             );
             match visit_of(g.trunk) {
                 Visit::Visited => {

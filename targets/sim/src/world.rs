@@ -29,7 +29,7 @@ pub struct Thing {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aisle {
     /// Start pose (x, y metres, yaw radians) in the world frame.
-    pub start: (f64, f64, f64),
+    pub start: crate::pose::SimPose,
     /// The row visited from this aisle.
     pub row: usize,
     /// +1 if the robot walks along +s (aisle 0), −1 if back.
@@ -75,7 +75,7 @@ impl Truth {
                 })
                 .collect();
             let first_y = w.objects.iter().map(|o| o.y_m).fold(0.0, f64::max);
-            let start = (-2.0, first_y - 0.9, 0.0);
+            let start = crate::pose::SimPose::new(-2.0, first_y - 0.9, 0.0);
             return Truth {
                 things,
                 aisles: vec![Aisle {
@@ -108,7 +108,7 @@ impl Truth {
                     th + std::f64::consts::PI
                 };
                 Aisle {
-                    start: (x, y, yaw),
+                    start: crate::pose::SimPose::new(x, y, yaw),
                     row,
                     direction: dir,
                 }
@@ -172,15 +172,15 @@ impl Truth {
     }
 
     /// The ideal goal abreast of target `t` for a robot `offset_d` metres off the row on the
-    /// aisle side, heading the walking direction: (x, y, yaw).
-    pub fn ideal_goal(&self, t: &Thing, offset_d: f64) -> (f64, f64, f64) {
+    /// aisle side, heading the walking direction.
+    pub fn ideal_goal(&self, t: &Thing, offset_d: f64) -> crate::pose::SimPose {
         let aisle = self
             .aisles
             .iter()
             .find(|a| Some(a.row) == t.row)
             .copied()
             .unwrap_or(Aisle {
-                start: (0.0, 0.0, 0.0),
+                start: crate::pose::SimPose::new(0.0, 0.0, 0.0),
                 row: 0,
                 direction: 1.0,
             });
@@ -191,7 +191,7 @@ impl Truth {
         };
         // The aisle side of the visited row is to the robot's right (it visits its left row).
         let (nx, ny) = (yaw.sin(), -yaw.cos());
-        (
+        crate::pose::SimPose::new(
             t.x + offset_d * nx,
             t.y + offset_d * ny,
             vinepilot_core::geometry::wrap_angle(yaw as f32) as f64,
@@ -228,10 +228,10 @@ mod tests {
         assert_eq!((first.x, first.y), (0.0, 1.25));
         let g = t.ideal_goal(first, 0.9);
         assert!(
-            (g.0 - 0.0).abs() < 1e-9 && (g.1 - 0.35).abs() < 1e-9 && g.2.abs() < 1e-9,
+            (g.x_m - 0.0).abs() < 1e-9 && (g.y_m - 0.35).abs() < 1e-9 && g.yaw_rad.abs() < 1e-9,
             "{g:?}"
         );
-        assert_eq!(t.aisles[0].start, (-2.0, 0.5, 0.0));
+        assert_eq!(t.aisles[0].start, crate::pose::SimPose::new(-2.0, 0.5, 0.0));
     }
 
     #[test]
@@ -245,11 +245,11 @@ mod tests {
         let t = Truth::build(&w, &mut SplitMix64::new(1));
         assert_eq!(t.target_rows, vec![0, 2]);
         let a1 = t.aisles[1];
-        assert!((a1.start.2 - std::f64::consts::PI).abs() < 1e-9);
+        assert!((a1.start.yaw_rad - std::f64::consts::PI).abs() < 1e-9);
         let row2 = t.targets().find(|(_, v)| v.row == Some(2)).unwrap().1;
         let g = t.ideal_goal(row2, 0.9);
         assert!(
-            (g.1 - (row2.y + 0.9)).abs() < 1e-9,
+            (g.y_m - (row2.y + 0.9)).abs() < 1e-9,
             "the goal is on the aisle side: {g:?} for {row2:?}"
         );
     }

@@ -33,7 +33,7 @@ fn a_trunk_ahead_is_where_the_pinhole_model_puts_it() {
     let img = r.render(
         &cam,
         &mount,
-        (0.0, 0.0, 0.0),
+        crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &Look::default(),
         &CLEAN,
         &mut Rng::new(1),
@@ -64,7 +64,7 @@ fn the_sensor_model_drops_returns_beyond_range_and_at_the_hole_rate() {
     let img = r.render(
         &cam,
         &mount,
-        (0.0, 0.0, 0.0),
+        crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &Look::default(),
         &short,
         &mut Rng::new(1),
@@ -82,7 +82,7 @@ fn the_sensor_model_drops_returns_beyond_range_and_at_the_hole_rate() {
     let img = r.render(
         &cam,
         &mount,
-        (0.0, 0.0, 0.0),
+        crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &Look::default(),
         &holes,
         &mut Rng::new(1),
@@ -99,7 +99,7 @@ fn fog_washes_out_distant_contrast_and_depth() {
     let clear = r.render(
         &cam,
         &mount,
-        (0.0, 0.0, 0.0),
+        crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &Look::default(),
         &CLEAN,
         &mut Rng::new(1),
@@ -111,7 +111,7 @@ fn fog_washes_out_distant_contrast_and_depth() {
     let fog = r.render(
         &cam,
         &mount,
-        (0.0, 0.0, 0.0),
+        crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &foggy_look,
         &CLEAN,
         &mut Rng::new(1),
