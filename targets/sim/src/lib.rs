@@ -7,7 +7,7 @@
 //! Modules, lowest first: [`rng`] (seeded draws), [`scenario`] (scenario files), [`world`] (the
 //! vineyard and its ground truth), [`robot`] (body, camera mount, walking and odometry
 //! models), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
-//! and [`rendered`] (the `render` detector), [`trial`] (one trial and its scoring) and [`run`]
+//! and [`rendered`] (the `render` detector), [`walker`] (the simulated robot as hal's `Locomotion` and `TaskTool`), [`trial`] (one trial and its scoring) and [`run`]
 //! (trials in parallel).
 #![deny(unsafe_code)]
 
@@ -21,6 +21,7 @@ pub mod run;
 pub mod scenario;
 pub mod scenes;
 pub mod trial;
+pub mod walker;
 pub mod world;
 
 pub use pose::SimPose;
