@@ -7,7 +7,7 @@
 //! Modules, lowest first: [`rng`] (seeded draws), [`scenario`] (scenario files), [`world`] (the
 //! vineyard and its ground truth), [`robot`] (body, camera mount, walking and odometry
 //! models), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
-//! and [`rendered`] (the `render` detector), [`walker`] (the simulated robot as hal's `Locomotion` and `TaskTool`), [`trial`] (one trial and its scoring) and [`run`]
+//! and [`rendered`] (the `render` detector), [`walker`] (the simulated robot as hal's `Locomotion` and `TaskTool`), [`score`] (a trial against the ground truth), [`trial`] (one trial) and [`run`]
 //! (trials in parallel).
 #![deny(unsafe_code)]
 
@@ -20,6 +20,7 @@ pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod scenes;
+pub mod score;
 pub mod trial;
 pub mod walker;
 pub mod world;
@@ -27,6 +28,5 @@ pub mod world;
 pub use pose::SimPose;
 pub use rendered::MakeDetector;
 pub use rng::Rng;
-pub use trial::{
-    EventSink, GoalRecord, STEP_MS, Trial, VineResult, describe, run_trial, run_trial_recorded,
-};
+pub use score::{GoalRecord, Trial, VineResult};
+pub use trial::{EventSink, STEP_MS, describe, run_trial, run_trial_recorded};

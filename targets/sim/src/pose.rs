@@ -29,3 +29,11 @@ impl SimPose {
         vinepilot_core::Pose2::new(self.x_m as f32, self.y_m as f32, self.yaw_rad as f32)
     }
 }
+
+/// The world-frame position of odometry point `p`, given the current true and odometry poses.
+pub fn odom_to_world(p: (f64, f64), truth: SimPose, odom: SimPose) -> (f64, f64) {
+    let d = truth.yaw_rad - odom.yaw_rad;
+    let (c, s) = (d.cos(), d.sin());
+    let (dx, dy) = (p.0 - odom.x_m, p.1 - odom.y_m);
+    (truth.x_m + c * dx - s * dy, truth.y_m + s * dx + c * dy)
+}

@@ -4,7 +4,8 @@
 use crate::rendered::MakeDetector;
 use crate::robot::RobotModel;
 use crate::scenario::Scenario;
-use crate::trial::{Trial, run_trial};
+use crate::score::Trial;
+use crate::trial::run_trial;
 use rayon::prelude::*;
 use vinepilot_core::Config;
 use vinepilot_hal::fault::SplitMix64;

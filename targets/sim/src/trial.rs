@@ -12,101 +12,21 @@
 //! seed, so a trial is a pure function of (scenario, configuration, seed).
 
 use crate::detector::{Detector, Oracle};
-use crate::pose::SimPose;
+use crate::pose::{SimPose, odom_to_world};
 use crate::rendered::MakeDetector;
 use crate::rng::Rng;
 use crate::robot::RobotModel;
 use crate::scenario::{DetectorKind, FaultKind, Scenario};
+use crate::score::{self, GoalRecord, Trial, nearest_target, note_trunks};
 use crate::walker::{Tool, Walker};
 use crate::world::Truth;
-use std::collections::BTreeMap;
 use vinepilot_core::cluster::{SkipReason, Visit};
 use vinepilot_core::mission::{Command, Event, Reason, StateId};
-use vinepilot_core::{Config, Duration, Instant, Navigator, Point2};
+use vinepilot_core::{Config, Duration, Instant, Navigator};
 use vinepilot_hal::{Locomotion, MotionStatus, TaskStatus, TaskTool};
 
 /// The simulator's control period, milliseconds (10 Hz: the navigator's control rate).
 pub const STEP_MS: u64 = 100;
-
-/// One generated goal and how good it was.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GoalRecord {
-    /// The trunk it serves.
-    pub trunk: u32,
-    /// The goal, in the world frame.
-    pub goal: SimPose,
-    /// The true vine it was matched to (index into the truth), if any within the gate.
-    pub vine: Option<usize>,
-}
-
-/// What a trial produced.
-#[derive(Clone, Debug)]
-pub struct Trial {
-    /// The world.
-    pub truth: Truth,
-    /// Every goal issued for a trunk (the first per trunk).
-    pub goals: Vec<GoalRecord>,
-    /// Per target vine: visited?, skip reason, waypoint error (m), arrival error (m), yaw error (rad).
-    pub vines: Vec<VineResult>,
-    /// Waypoints (trunk goals) that matched no real vine.
-    pub false_waypoints: u32,
-    /// The state the trial ended in.
-    pub final_state: StateId,
-    /// The faults that fired, with the time (s).
-    pub faults: Vec<(FaultKind, f64)>,
-    /// The reasons the navigator reported, in order.
-    pub reasons: Vec<String>,
-    /// The robot's true and estimated paths (x, y), sampled every 0.5 s.
-    pub path_true: Vec<(f64, f64)>,
-    /// The estimated path, in the world frame at the start (odometry).
-    pub path_odom: Vec<(f64, f64)>,
-    /// Observations (x, y) in `odom`, sampled.
-    pub observations: Vec<(f64, f64)>,
-    /// Confirmed trunks at the end: (x, y, spread m, visit).
-    pub trunks: Vec<(f64, f64, f64, Visit)>,
-    /// The final row line: origin and direction.
-    pub row: Option<((f64, f64), (f64, f64))>,
-    /// Simulated seconds.
-    pub sim_s: f64,
-    /// The last status the navigator reported.
-    pub last_status: Option<vinepilot_core::mission::Status>,
-    /// The robot stood still at the end (no goal, no task).
-    pub stopped: bool,
-    /// What the segmenter found (the `render` detector only).
-    pub render: Option<crate::rendered::RenderStats>,
-    /// The navigator's counters at the end (refused observations, a full table, jumps).
-    pub navigator: vinepilot_core::mission::NavigatorStats,
-    /// The landmark correction's counters at the end (tracked, searched, recovered, refused).
-    pub correction: vinepilot_core::correction::CorrectionStats,
-}
-
-/// The result for one target vine.
-#[derive(Clone, Debug, PartialEq)]
-pub struct VineResult {
-    /// Index into the truth.
-    pub vine: usize,
-    /// A trunk matched to it was visited.
-    pub visited: bool,
-    /// Why it was skipped, if it was.
-    pub skip: Option<SkipReason>,
-    /// Generated goal vs the ideal goal from the true vine, metres.
-    pub waypoint_error_m: Option<f64>,
-    /// True robot position at the task vs the ideal goal, metres.
-    pub arrival_error_m: Option<f64>,
-    /// Goal heading vs the true row heading, radians.
-    pub yaw_error_rad: Option<f64>,
-    /// The mission declared this vine's row done (`RowDone`; not `NoRowFound`, not stopped
-    /// before the end): an unvisited vine without a skip reason was then lost silently.
-    pub row_done: bool,
-}
-
-/// The world-frame position of odometry point `p`, given the current true and odometry poses.
-fn odom_to_world(p: (f64, f64), truth: SimPose, odom: SimPose) -> (f64, f64) {
-    let d = truth.yaw_rad - odom.yaw_rad;
-    let (c, s) = (d.cos(), d.sin());
-    let (dx, dy) = (p.0 - odom.x_m, p.1 - odom.y_m);
-    (truth.x_m + c * dx - s * dy, truth.y_m + s * dx + c * dy)
-}
 
 /// Where a trial's events and the navigator's answers can be recorded (the host's `.vplog`
 /// recorder).
@@ -442,104 +362,22 @@ pub fn run_trial_recorded(
     out.navigator = nav.stats();
     out.correction = *nav.correction().stats();
 
-    // Score: every target vine, by the trunks matched to it.
-    let visit_of = |id: u32| {
-        if visited.contains(&id) {
-            Visit::Visited
-        } else if let Some(why) = skipped.get(&id) {
-            Visit::Skipped(*why)
-        } else {
-            Visit::Pending
-        }
-    };
-    for (id, &(x, y, spread)) in &seen {
-        out.trunks.push((x, y, spread, visit_of(*id)));
-    }
-    if let Some(r) = nav.row() {
-        let c = nav.correction();
-        let o = c.to_odom(r.primary.origin);
-        let o = odom_to_world((o.x as f64, o.y as f64), walker.truth, walker.odom);
-        let (dx, dy) = (
-            r.primary.dir.0 as f64 + r.primary.origin.x as f64,
-            r.primary.dir.1 as f64 + r.primary.origin.y as f64,
-        );
-        let tip = c.to_odom(Point2::new(dx as f32, dy as f32));
-        let tip = odom_to_world((tip.x as f64, tip.y as f64), walker.truth, walker.odom);
-        out.row = Some((o, (tip.0 - o.0, tip.1 - o.1)));
-    }
-    out.false_waypoints = goal_of.values().filter(|g| g.vine.is_none()).count() as u32;
-    out.goals = goal_of.values().cloned().collect();
-    for (vi, vine) in truth.targets() {
-        let ideal = truth.ideal_goal(vine, offset_d);
-        let mut res = VineResult {
-            vine: vi,
-            visited: false,
-            skip: None,
-            waypoint_error_m: None,
-            arrival_error_m: None,
-            yaw_error_rad: None,
-            row_done: truth
-                .aisles
-                .iter()
-                .position(|a| Some(a.row) == vine.row)
-                .and_then(|i| row_ends.get(i))
-                == Some(&Reason::RowDone),
-        };
-        for g in goal_of.values().filter(|g| g.vine == Some(vi)) {
-            res.waypoint_error_m
-                .get_or_insert((g.goal.x_m - ideal.x_m).hypot(g.goal.y_m - ideal.y_m));
-            res.yaw_error_rad.get_or_insert(
-                (vinepilot_core::geometry::wrap_angle((g.goal.yaw_rad - ideal.yaw_rad) as f32)
-                    as f64)
-                    .abs(),
-            );
-            match visit_of(g.trunk) {
-                Visit::Visited => {
-                    res.visited = true;
-                    res.arrival_error_m = arrival.get(&g.trunk).copied();
-                }
-                Visit::Skipped(why) => res.skip = Some(why),
-                Visit::Pending => {}
-            }
-        }
-        // A trunk skipped without ever being a goal (a vine passed) still names its vine.
-        if res.skip.is_none() {
-            res.skip = skipped
-                .iter()
-                .filter(|(id, _)| !goal_of.contains_key(id))
-                .find(|(id, _)| {
-                    seen.get(id)
-                        .is_some_and(|&(x, y, _)| nearest_target(&truth, (x, y), gate) == Some(vi))
-                })
-                .map(|(_, why)| *why);
-        }
-        if res.visited {
-            res.skip = None;
-        }
-        out.vines.push(res);
-    }
+    score::score(
+        &score::Records {
+            goal_of: &goal_of,
+            arrival: &arrival,
+            visited: &visited,
+            skipped: &skipped,
+            seen: &seen,
+            row_ends: &row_ends,
+        },
+        &truth,
+        &nav,
+        &walker,
+        (gate, offset_d),
+        &mut out,
+    );
     Ok(out)
-}
-
-/// Records every confirmed trunk of the navigator's table in the world frame (its latest
-/// position and spread), so trunks that retire later are still drawn and scored.
-fn note_trunks(nav: &Navigator, walker: &Walker, seen: &mut BTreeMap<u32, (f64, f64, f64)>) {
-    let c = nav.correction();
-    for tr in nav.table().confirmed() {
-        let p = c.to_odom(tr.position());
-        let w = odom_to_world((p.x as f64, p.y as f64), walker.truth, walker.odom);
-        seen.insert(tr.id().0, (w.0, w.1, tr.spread_m() as f64));
-    }
-}
-
-/// The target vine nearest to world point `p` within `gate` metres.
-fn nearest_target(truth: &Truth, p: (f64, f64), gate: f64) -> Option<usize> {
-    truth
-        .targets()
-        .map(|(i, v)| (i, (v.x - p.0).hypot(v.y - p.1)))
-        .filter(|(_, d)| *d <= gate)
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
 }
 
 /// A reason as a short string for reports.
