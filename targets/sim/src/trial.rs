@@ -327,10 +327,16 @@ pub fn run_trial_recorded(
                 },
             ));
         }
+        // The hal's progress reports become the navigator's events; a report that fails is the
+        // goal's (or the task's) failure, with a reason, never dropped.
         match walker.status() {
             Ok(MotionStatus::Reached) => cmds.extend_from_slice(nav.step(t, &Event::GoalReached)),
             Ok(MotionStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::GoalFailed)),
-            _ => {}
+            Ok(MotionStatus::Idle | MotionStatus::Moving) => {}
+            Err(e) => {
+                out.reasons.push(format!("locomotion status failed: {e}"));
+                cmds.extend_from_slice(nav.step(t, &Event::GoalFailed));
+            }
         }
         let task = tool.running.map(|(id, _)| id);
         match tool.status() {
@@ -344,7 +350,11 @@ pub fn run_trial_recorded(
                 }
             }
             Ok(TaskStatus::Failed) => cmds.extend_from_slice(nav.step(t, &Event::TaskFailed)),
-            _ => {}
+            Ok(TaskStatus::Idle | TaskStatus::Running) => {}
+            Err(e) => {
+                out.reasons.push(format!("tool status failed: {e}"));
+                cmds.extend_from_slice(nav.step(t, &Event::TaskFailed));
+            }
         }
         // Every control step already fed a pose, which runs the failsafe arbiter as a tick does;
         // a separate Tick would add nothing.
