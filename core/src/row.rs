@@ -402,9 +402,7 @@ fn opposite_line<const N: usize>(
             .iter()
             .filter(|(o, _, _)| (o - o0).abs() <= cfg.inlier_m)
             .map(|(_, _, p)| *p);
-        if band.clone().count() < 2 {
-            continue;
-        }
+        // Fewer than two trunks make no line: `tls` says so.
         let Some((c, d)) = tls(band) else { continue };
         let d = orient(d, primary.dir);
         if d.0 * primary.dir.0 + d.1 * primary.dir.1 >= cos_tol {

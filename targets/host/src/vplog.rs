@@ -43,53 +43,10 @@ impl Recorder {
         }
     }
 
-    /// Records the commands the live navigator answered the last event with, as the replay
-    /// writes them (see [`Recorder::live_commands`]).
-    pub fn commands(&mut self, cmds: &[Command]) {
-        if cmds.is_empty() || self.error.is_some() {
-            return;
-        }
-        let mut frame = [0u8; MAX_FRAME];
-        match encode(
-            self.live_seq,
-            &Downlink::commands(self.events, cmds),
-            &mut frame,
-        ) {
-            Ok(n) => {
-                self.live.extend_from_slice(&frame[..n]);
-                self.live_seq += 1;
-            }
-            Err(e) => self.error = Some(e),
-        }
-    }
-
     /// The command stream of the live run, framed as a replay frames it (without the final
     /// `Done`): a replay of the log must begin with exactly these bytes.
     pub fn live_commands(&self) -> &[u8] {
         &self.live
-    }
-
-    /// Records `event` at `now`. The first event that cannot be encoded (a batch larger than
-    /// the wire's capacity) is kept as the recording's error.
-    pub fn event(&mut self, now: Instant, event: &Event<'_>) {
-        if self.error.is_some() {
-            return;
-        }
-        let up = match WireEvent::from_event(event) {
-            Ok(event) => Uplink { time: now, event },
-            Err(e) => {
-                self.error = Some(e);
-                return;
-            }
-        };
-        let mut frame = [0u8; MAX_FRAME];
-        match self.writer.event(&up, &mut frame) {
-            Ok(n) => {
-                self.bytes.extend_from_slice(&frame[..n]);
-                self.events += 1;
-            }
-            Err(e) => self.error = Some(e),
-        }
     }
 
     /// Events recorded.
@@ -177,13 +134,49 @@ pub fn compare(expected: &[u8], got: &[u8]) -> Option<String> {
     })
 }
 
+/// The recorder is where the simulator's trial hands every event and every answer.
 impl vinepilot_sim::EventSink for Recorder {
+    /// Records `event` at `now`. The first event that cannot be encoded (a batch larger than
+    /// the wire's capacity) is kept as the recording's error.
     fn event(&mut self, now: Instant, event: &Event<'_>) {
-        Recorder::event(self, now, event);
+        if self.error.is_some() {
+            return;
+        }
+        let up = match WireEvent::from_event(event) {
+            Ok(event) => Uplink { time: now, event },
+            Err(e) => {
+                self.error = Some(e);
+                return;
+            }
+        };
+        let mut frame = [0u8; MAX_FRAME];
+        match self.writer.event(&up, &mut frame) {
+            Ok(n) => {
+                self.bytes.extend_from_slice(&frame[..n]);
+                self.events += 1;
+            }
+            Err(e) => self.error = Some(e),
+        }
     }
 
+    /// Records the commands the live navigator answered the last event with, as the replay
+    /// writes them (see [`Recorder::live_commands`]).
     fn commands(&mut self, cmds: &[Command]) {
-        Recorder::commands(self, cmds);
+        if cmds.is_empty() || self.error.is_some() {
+            return;
+        }
+        let mut frame = [0u8; MAX_FRAME];
+        match encode(
+            self.live_seq,
+            &Downlink::commands(self.events, cmds),
+            &mut frame,
+        ) {
+            Ok(n) => {
+                self.live.extend_from_slice(&frame[..n]);
+                self.live_seq += 1;
+            }
+            Err(e) => self.error = Some(e),
+        }
     }
 }
 
