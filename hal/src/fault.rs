@@ -108,6 +108,10 @@ impl<S> FaultyObservations<S> {
         &self.counts
     }
     /// The wrapped source.
+    pub const fn inner(&self) -> &S {
+        &self.inner
+    }
+    /// The wrapped source, to feed or steer it.
     pub fn inner_mut(&mut self) -> &mut S {
         &mut self.inner
     }
@@ -185,6 +189,14 @@ impl<P> FaultyPoses<P> {
     pub const fn counts(&self) -> &FaultCounts {
         &self.counts
     }
+    /// The wrapped source.
+    pub const fn inner(&self) -> &P {
+        &self.inner
+    }
+    /// The wrapped source, to steer it (the simulator's walking robot is its own odometry).
+    pub fn inner_mut(&mut self) -> &mut P {
+        &mut self.inner
+    }
 }
 
 /// Errors of [`FaultyPoses`]: the inner source's, or an injected timeout.
@@ -236,8 +248,28 @@ impl<P: PoseSource> PoseSource for FaultyPoses<P> {
 mod tests {
     use super::*;
     use crate::Error;
-    use crate::fake::{Scripted, SetPose};
+    use crate::fake::Scripted;
     use vinepilot_core::Pose2;
+
+    /// A pose source that returns `pose` stamped with the query time, or fails with `fail`.
+    #[derive(Clone, Copy)]
+    struct SetPose {
+        pose: Pose2,
+        fail: Option<ErrorKind>,
+    }
+
+    impl PoseSource for SetPose {
+        type Error = ErrorKind;
+        fn pose_at(&mut self, t: Instant) -> Result<StampedPose, ErrorKind> {
+            match self.fail {
+                Some(k) => Err(k),
+                None => Ok(StampedPose {
+                    pose: self.pose,
+                    stamp: t,
+                }),
+            }
+        }
+    }
 
     fn script(n: u64) -> Scripted<1024> {
         let mut s = Scripted::new();

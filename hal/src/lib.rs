@@ -28,10 +28,12 @@
 //! Every trait's error type exposes a [`ErrorKind`] through [`Error::kind`] (as embedded-hal
 //! 1.0 does), so the core reacts to *what* went wrong, never to a driver's own type.
 //!
-//! [`fake`] has deterministic stand-ins for every trait, and [`fault`] wraps sources in seeded
-//! fault injectors (drop, delay, stale, NaN), so every target and test reuses the same fakes
-//! (pattern from smoltcp's `phy::FaultInjector`). Targets implement the traits on real
-//! hardware in their own crates.
+//! [`fake`] has the deterministic clock and observation queue the simulator drives the core
+//! with, and [`fault`] wraps observation and pose sources in seeded fault injectors (drop,
+//! delay, stale, NaN; pattern from smoltcp's `phy::FaultInjector`), which the simulator
+//! applies from a scenario's `[sensor_faults]`. Targets implement the traits on their own
+//! hardware in their own crates: the simulator (`vinepilot-sim`) its walking robot, odometry,
+//! arm and camera, the firmware its serial [`Link`].
 
 pub mod fake;
 pub mod fault;

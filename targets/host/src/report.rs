@@ -102,6 +102,35 @@ pub struct TrialCounters {
     pub correction_recovered: u32,
     /// Searches that found no offset enough observations agree on (nothing applied).
     pub correction_refused: u32,
+    /// What the scenario's `[sensor_faults]` injected, and what the navigator refused (left
+    /// out when the scenario injects none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub injected: Option<InjectedReport>,
+}
+
+/// What hal's sensor injectors did in one trial, per item.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InjectedReport {
+    /// Camera observations passed through untouched.
+    pub camera_passed: u32,
+    /// Camera observations lost.
+    pub camera_dropped: u32,
+    /// Camera observations held back (they arrive in a later frame).
+    pub camera_delayed: u32,
+    /// Camera observations back-dated.
+    pub camera_stale: u32,
+    /// Camera observations made NaN.
+    pub camera_nan: u32,
+    /// Poses passed through untouched.
+    pub odometry_passed: u32,
+    /// Poses that did not come (the navigator was fed a `Tick`).
+    pub odometry_dropped: u32,
+    /// Poses replaced by the previous one.
+    pub odometry_stale: u32,
+    /// Poses made NaN.
+    pub odometry_nan: u32,
+    /// Poses the navigator refused (non-finite).
+    pub poses_rejected: u32,
 }
 
 /// One target vine in one trial.
@@ -252,6 +281,18 @@ impl Report {
                     correction_searched: t.correction.searched,
                     correction_recovered: t.correction.recovered,
                     correction_refused: t.correction.refused,
+                    injected: t.injected.map(|f| InjectedReport {
+                        camera_passed: f.camera.passed,
+                        camera_dropped: f.camera.dropped,
+                        camera_delayed: f.camera.delayed,
+                        camera_stale: f.camera.stale,
+                        camera_nan: f.camera.nan,
+                        odometry_passed: f.odometry.passed,
+                        odometry_dropped: f.odometry.dropped,
+                        odometry_stale: f.odometry.stale,
+                        odometry_nan: f.odometry.nan,
+                        poses_rejected: t.navigator.poses_rejected,
+                    }),
                 },
             });
             for v in &t.vines {

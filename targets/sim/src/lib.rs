@@ -7,11 +7,16 @@
 //! Modules, lowest first: [`rng`] (seeded draws), [`scenario`] (scenario files), [`world`] (the
 //! vineyard and its ground truth), [`robot`] (body, camera mount, walking and odometry
 //! models), [`render`] and [`scenes`] (images and training scenes), [`detector`] (the oracle)
-//! and [`rendered`] (the `render` detector), [`walker`] (the simulated robot as hal's `Locomotion` and `TaskTool`), [`score`] (a trial against the ground truth), [`trial`] (one trial) and [`run`]
-//! (trials in parallel).
+//! and [`rendered`] (the `render` detector), [`walker`] (the walking robot and arm as hal's
+//! `Locomotion`, `PoseSource` and `TaskTool`), [`camera`] (a detector as hal's
+//! `ObservationSource`, through hal's fault injector), [`driver`] (hal answers into the
+//! navigator's events), [`score`] (a trial against the ground truth), [`trial`] (one trial)
+//! and [`run`] (trials in parallel).
 #![deny(unsafe_code)]
 
+pub mod camera;
 pub mod detector;
+pub mod driver;
 pub mod pose;
 pub mod render;
 pub mod rendered;
@@ -28,5 +33,6 @@ pub mod world;
 pub use pose::SimPose;
 pub use rendered::MakeDetector;
 pub use rng::Rng;
-pub use score::{GoalRecord, Trial, VineResult};
-pub use trial::{EventSink, STEP_MS, describe, run_trial, run_trial_recorded};
+pub use score::describe;
+pub use score::{GoalRecord, Injected, Trial, VineResult};
+pub use trial::{EventSink, STEP_MS, run_trial, run_trial_recorded};

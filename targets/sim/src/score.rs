@@ -10,7 +10,9 @@ use crate::world::Truth;
 use std::collections::{BTreeMap, BTreeSet};
 use vinepilot_core::cluster::{SkipReason, Visit};
 use vinepilot_core::mission::{Reason, StateId};
+use vinepilot_core::waypoint::Goal;
 use vinepilot_core::{Navigator, Point2};
+use vinepilot_hal::fault::FaultCounts;
 
 /// One generated goal and how good it was.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,6 +64,44 @@ pub struct Trial {
     pub navigator: vinepilot_core::mission::NavigatorStats,
     /// The landmark correction's counters at the end (tracked, searched, recovered, refused).
     pub correction: vinepilot_core::correction::CorrectionStats,
+    /// What hal's sensor injectors did (`None` when the scenario has no `[sensor_faults]`).
+    pub injected: Option<Injected>,
+}
+
+/// What hal's sensor injectors did over a trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Injected {
+    /// Per trunk observation of the camera.
+    pub camera: FaultCounts,
+    /// Per odometry pose.
+    pub odometry: FaultCounts,
+}
+
+impl Trial {
+    /// A trial in `truth` that has not run yet: nothing recorded, in `Idle`.
+    pub fn empty(truth: Truth) -> Self {
+        Self {
+            truth,
+            goals: Vec::new(),
+            vines: Vec::new(),
+            false_waypoints: 0,
+            final_state: StateId::Idle,
+            faults: Vec::new(),
+            reasons: Vec::new(),
+            path_true: Vec::new(),
+            path_odom: Vec::new(),
+            observations: Vec::new(),
+            trunks: Vec::new(),
+            row: None,
+            sim_s: 0.0,
+            last_status: None,
+            stopped: false,
+            render: None,
+            navigator: Default::default(),
+            correction: Default::default(),
+            injected: None,
+        }
+    }
 }
 
 /// The result for one target vine.
@@ -85,25 +125,81 @@ pub struct VineResult {
 }
 
 /// What the trial recorded for scoring, by trunk id.
-pub(crate) struct Records<'a> {
+#[derive(Default)]
+pub(crate) struct Ledger {
     /// The first goal made for each trunk.
-    pub goal_of: &'a BTreeMap<u32, GoalRecord>,
+    pub goal_of: BTreeMap<u32, GoalRecord>,
     /// The true arrival error when each trunk's task started, metres.
-    pub arrival: &'a BTreeMap<u32, f64>,
+    pub arrival: BTreeMap<u32, f64>,
     /// Trunks whose task finished.
-    pub visited: &'a BTreeSet<u32>,
+    pub visited: BTreeSet<u32>,
     /// Trunks skipped, with the reason.
-    pub skipped: &'a BTreeMap<u32, SkipReason>,
-    /// Every confirmed trunk as last seen: world position and spread, metres.
-    pub seen: &'a BTreeMap<u32, (f64, f64, f64)>,
-    /// How each aisle's row ended, in order.
-    pub row_ends: &'a [Reason],
+    pub skipped: BTreeMap<u32, SkipReason>,
+    /// Every confirmed trunk as last seen: world position and spread, metres (trunks retire
+    /// from the table as the robot walks on).
+    pub seen: BTreeMap<u32, (f64, f64, f64)>,
+    /// How each aisle's row ended, in order (`RowDone` or `NoRowFound`).
+    pub row_ends: Vec<Reason>,
+}
+
+impl Ledger {
+    /// Records the first goal made for a trunk, in the world frame, with the real vine its
+    /// trunk stands for (the one nearest the trunk's place, within `gate_m`).
+    pub(crate) fn note_goal(
+        &mut self,
+        g: &Goal,
+        nav: &Navigator,
+        walker: &Walker,
+        truth: &Truth,
+        gate_m: f64,
+    ) {
+        let Some(id) = g.trunk else { return };
+        let (truth_pose, odom) = (walker.truth, walker.odom);
+        let at = odom_to_world((g.pose.x as f64, g.pose.y as f64), truth_pose, odom);
+        let yaw = g.pose.yaw as f64 + (truth_pose.yaw_rad - odom.yaw_rad);
+        let trunk = nav
+            .table()
+            .get(id)
+            .map(|t| nav.correction().to_odom(t.position()))
+            .unwrap_or_default();
+        let tw = odom_to_world((trunk.x as f64, trunk.y as f64), truth_pose, odom);
+        let vine = nearest_target(truth, tw, gate_m);
+        self.goal_of.entry(id.0).or_insert(GoalRecord {
+            trunk: id.0,
+            goal: SimPose::new(at.0, at.1, yaw),
+            vine,
+        });
+    }
+
+    /// Records the true arrival error when `trunk`'s task starts with the robot truly at `at`
+    /// (against the ideal goal at the arm's offset `offset_d_m` from its vine).
+    pub(crate) fn note_arrival(&mut self, trunk: u32, at: SimPose, truth: &Truth, offset_d_m: f64) {
+        if let Some(r) = self.goal_of.get(&trunk)
+            && let Some(v) = r.vine
+            && let Some(vine) = truth.things.get(v)
+        {
+            let ideal = truth.ideal_goal(vine, offset_d_m);
+            self.arrival
+                .entry(trunk)
+                .or_insert((at.x_m - ideal.x_m).hypot(at.y_m - ideal.y_m));
+        }
+    }
+
+    /// Records what a reported reason says for scoring: a skip, or how a row ended.
+    pub(crate) fn note_reason(&mut self, r: Reason) {
+        if let Reason::Skipped { trunk, why } = r {
+            self.skipped.insert(trunk.0, why);
+        }
+        if matches!(r, Reason::RowDone | Reason::NoRowFound) {
+            self.row_ends.push(r);
+        }
+    }
 }
 
 /// Scores the finished trial into `out`: the trunks, the row line, the goals and every target
 /// vine. `gate_and_d` are the association gate and the arm's offset `d`, metres.
 pub(crate) fn score(
-    rec: &Records<'_>,
+    rec: &Ledger,
     truth: &Truth,
     nav: &Navigator,
     walker: &Walker,
@@ -111,14 +207,14 @@ pub(crate) fn score(
     out: &mut Trial,
 ) {
     let (gate, offset_d) = gate_and_d;
-    let Records {
+    let Ledger {
         goal_of,
         arrival,
         visited,
         skipped,
         seen,
         row_ends,
-    } = *rec;
+    } = rec;
     // Score: every target vine, by the trunks matched to it.
     let visit_of = |id: u32| {
         if visited.contains(&id) {
@@ -220,4 +316,12 @@ pub(crate) fn nearest_target(truth: &Truth, p: (f64, f64), gate: f64) -> Option<
         .filter(|(_, d)| *d <= gate)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(i, _)| i)
+}
+
+/// A reason as a short string for reports.
+pub fn describe(r: Reason) -> String {
+    match r {
+        Reason::Skipped { trunk, why } => format!("skipped {trunk}: {why:?}"),
+        other => format!("{other:?}"),
+    }
 }

@@ -1,6 +1,6 @@
 //! The simulated robot the trial drives through the hal traits: the walking model and its
-//! odometry ([`Walker`], a [`Locomotion`]: arrival error, scale and heading drift, slips and
-//! jumps of the estimate) and the arm ([`Tool`], a [`TaskTool`]: a task takes its time, and
+//! odometry ([`Walker`], a [`Locomotion`] and a [`PoseSource`]: arrival error, scale and
+//! heading drift, slips and jumps of the estimate) and the arm ([`Tool`], a [`TaskTool`]: a task takes its time, and
 //! fails while failures are scheduled).
 
 use crate::pose::SimPose;
@@ -9,7 +9,9 @@ use crate::robot::RobotModel;
 use vinepilot_core::cluster::TrunkId;
 use vinepilot_core::waypoint::Goal;
 use vinepilot_core::{Duration, Instant, Pose2};
-use vinepilot_hal::{ErrorKind, Locomotion, MotionStatus, TaskStatus, TaskTool};
+use vinepilot_hal::{
+    ErrorKind, Locomotion, MotionStatus, PoseSource, StampedPose, TaskStatus, TaskTool,
+};
 
 /// The walking robot: its true pose, its odometry, and the goal it walks to.
 pub struct Walker {
@@ -182,6 +184,18 @@ impl Locomotion for Walker {
             self.status = MotionStatus::Idle;
         }
         Ok(s)
+    }
+}
+
+/// The walking robot is its own odometry: the estimate, stamped with the query time (the
+/// trial wraps it in hal's `FaultyPoses` for a scenario's `[sensor_faults.odometry]`).
+impl PoseSource for Walker {
+    type Error = ErrorKind;
+    fn pose_at(&mut self, t: Instant) -> Result<StampedPose, ErrorKind> {
+        Ok(StampedPose {
+            pose: self.odom_pose(),
+            stamp: t,
+        })
     }
 }
 

@@ -1,0 +1,83 @@
+//! The simulated camera as hal's [`ObservationSource`]: each frame, the detector's
+//! observations (paper step 1: trunks from the RGB-D image, in `odom`) are queued in hal's
+//! [`Scripted`] source, pass through hal's seeded [`FaultyObservations`] injector (a scenario's
+//! `[sensor_faults.camera]`: dropped, delayed, stale and NaN observations), and what comes out
+//! at the frame's time is the batch the navigator is fed.
+//!
+//! A frame with more than [`FRAME_CAPACITY`] observations keeps the first ones; the rest are
+//! counted in [`Camera::overflowed`] and reported by the trial, never lost silently.
+
+use crate::detector::Detector;
+use crate::pose::SimPose;
+use crate::rng::Rng;
+use crate::scenario::ObservationFaults;
+use vinepilot_core::{Instant, Observation, Pose2};
+use vinepilot_hal::ObservationSource;
+use vinepilot_hal::fake::Scripted;
+use vinepilot_hal::fault::{FaultCounts, FaultyObservations};
+
+/// Observations one simulated frame can queue (a frame sees a few dozen trunks at most).
+pub const FRAME_CAPACITY: usize = 256;
+
+/// The camera: a detector, and the hal source its frames go through.
+pub struct Camera<'d> {
+    detector: &'d mut dyn Detector,
+    feed: FaultyObservations<Scripted<FRAME_CAPACITY>>,
+    batch: Vec<Observation>,
+    /// Observations lost because a frame held more than [`FRAME_CAPACITY`].
+    pub overflowed: u32,
+}
+
+/// One frame as the navigator gets it.
+pub struct Shot<'b> {
+    /// The observations that came through the hal source at the frame's time.
+    pub batch: &'b [Observation],
+    /// The frame had valid depth.
+    pub depth_ok: bool,
+    /// Observations the frame held beyond [`FRAME_CAPACITY`] (lost).
+    pub overflowed: u32,
+}
+
+impl<'d> Camera<'d> {
+    /// A camera on `detector`, with the injector seeded by `seed`.
+    pub fn new(detector: &'d mut dyn Detector, faults: &ObservationFaults, seed: u64) -> Self {
+        Self {
+            detector,
+            feed: FaultyObservations::new(Scripted::new(), faults.plan(), seed),
+            batch: Vec::new(),
+            overflowed: 0,
+        }
+    }
+
+    /// Blinds the camera (a camera-loss fault) or gives it back.
+    pub fn set_blind(&mut self, blind: bool) {
+        self.detector.set_blind(blind);
+    }
+
+    /// Takes the frame at `t` of a robot truly at `truth` that believes it is at `odom`.
+    pub fn capture(&mut self, t: Instant, truth: SimPose, odom: Pose2, rng: &mut Rng) -> Shot<'_> {
+        let frame = self.detector.frame(t, truth, odom, rng);
+        let mut lost = 0u32;
+        for o in frame.observations {
+            if self.feed.inner_mut().push(o).is_err() {
+                lost = lost.saturating_add(1);
+            }
+        }
+        self.overflowed = self.overflowed.saturating_add(lost);
+        self.batch.clear();
+        // The queue's error type is `Infallible`; the loop ends when nothing more is due.
+        while let Ok(Some(o)) = self.feed.poll(t) {
+            self.batch.push(o);
+        }
+        Shot {
+            batch: &self.batch,
+            depth_ok: frame.depth_ok,
+            overflowed: lost,
+        }
+    }
+
+    /// What the injector did so far.
+    pub fn faults(&self) -> FaultCounts {
+        *self.feed.counts()
+    }
+}

@@ -1,0 +1,238 @@
+//! Scenario files: what the simulator builds and runs (TOML, `schema = 1`).
+//!
+//! Every field is documented in `docs/scenarios.md` with its unit and default. Values are
+//! checked while the file is read, so an impossible value is reported like a syntax error, with
+//! the file, line and column of the value: `field-row.toml:7:13: spacing_m must be a finite
+//! number > 0 (metres), got -0.8`. Unknown fields are errors too (a typo never silently falls
+//! back to a default).
+
+mod check;
+mod faults;
+mod parts;
+
+pub use faults::{Fault, FaultKind, ObservationFaults, PoseFaults, SensorFaults};
+pub use parts::{Camera, DetectorKind, Object, ObjectKind, Odometry, RobotKind, Task, World};
+
+use check::{at_least_one, one_u32, positive, schema_1};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The built-in scenarios: (name, TOML text).
+pub const BUILT_IN: &[(&str, &str)] = &[
+    ("field-row", include_str!("../../scenarios/field-row.toml")),
+    (
+        "aliengo-lab",
+        include_str!("../../scenarios/aliengo-lab.toml"),
+    ),
+    (
+        "hyqreal-lab",
+        include_str!("../../scenarios/hyqreal-lab.toml"),
+    ),
+    ("fog", include_str!("../../scenarios/fog.toml")),
+    (
+        "field-row-rendered",
+        include_str!("../../scenarios/field-row-rendered.toml"),
+    ),
+    (
+        "fog-rendered",
+        include_str!("../../scenarios/fog-rendered.toml"),
+    ),
+    (
+        "false-positives",
+        include_str!("../../scenarios/false-positives.toml"),
+    ),
+    ("bent-row", include_str!("../../scenarios/bent-row.toml")),
+    ("two-rows", include_str!("../../scenarios/two-rows.toml")),
+    (
+        "camera-loss",
+        include_str!("../../scenarios/camera-loss.toml"),
+    ),
+    (
+        "goal-failure",
+        include_str!("../../scenarios/goal-failure.toml"),
+    ),
+    (
+        "task-failure",
+        include_str!("../../scenarios/task-failure.toml"),
+    ),
+    (
+        "odometry-jump",
+        include_str!("../../scenarios/odometry-jump.toml"),
+    ),
+    ("estop", include_str!("../../scenarios/estop.toml")),
+    ("long-row", include_str!("../../scenarios/long-row.toml")),
+    ("slip", include_str!("../../scenarios/slip.toml")),
+    ("drift", include_str!("../../scenarios/drift.toml")),
+];
+
+/// The scenario `vinepilot sim` runs without `--scenario`.
+pub const DEFAULT: &str = "field-row";
+
+/// A scenario that could not be read: where and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ScenarioError {
+    /// The file (or built-in name).
+    pub file: String,
+    /// 1-based line of the offending text (0 if unknown).
+    pub line: usize,
+    /// 1-based column (0 if unknown).
+    pub column: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file, self.line, self.column, self.message
+        )
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// File format version; must be 1.
+    #[serde(deserialize_with = "schema_1")]
+    pub schema: u32,
+    /// Short name, shown in reports.
+    pub name: String,
+    /// One line on what it shows.
+    #[serde(default)]
+    pub description: String,
+    /// The robot.
+    pub robot: RobotKind,
+    /// Trials when the command line does not say.
+    #[serde(default = "one_u32", deserialize_with = "at_least_one")]
+    pub trials: u32,
+    /// Seed when the command line does not say.
+    #[serde(default = "one_u64")]
+    pub seed: u64,
+    /// A trial stops after this much simulated time, seconds.
+    #[serde(default = "max_time", deserialize_with = "positive")]
+    pub max_time_s: f64,
+    /// The vineyard.
+    #[serde(default)]
+    pub world: World,
+    /// The camera and detector.
+    #[serde(default)]
+    pub camera: Camera,
+    /// The task.
+    #[serde(default)]
+    pub task: Task,
+    /// Odometry drift, overriding the robot model's.
+    #[serde(default)]
+    pub odometry: Odometry,
+    /// Faults on a schedule.
+    #[serde(default)]
+    pub faults: Vec<Fault>,
+    /// Random sensor faults (hal's injectors; none by default).
+    #[serde(default, skip_serializing_if = "SensorFaults::is_none")]
+    pub sensor_faults: SensorFaults,
+}
+
+fn one_u64() -> u64 {
+    1
+}
+fn max_time() -> f64 {
+    900.0
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |nl| before.len() - nl - 1)
+        + 1;
+    (line, column)
+}
+
+impl Scenario {
+    /// Parses scenario `text` read from `file` (used in error messages).
+    pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        toml::from_str::<Scenario>(text).map_err(|e| {
+            let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
+            ScenarioError {
+                file: file.to_string(),
+                line,
+                column,
+                message: e.message().trim().replace('\n', " "),
+            }
+        })
+    }
+
+    /// A built-in scenario by name, or a file by path.
+    pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
+        if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+            return Scenario::parse(text, &format!("{name}.toml"));
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|e| ScenarioError {
+            file: name_or_path.to_string(),
+            line: 0,
+            column: 0,
+            message: format!(
+                "cannot read it ({e}); built-in scenarios are: {}",
+                BUILT_IN
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+        Scenario::parse(&text, name_or_path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_built_in_parses_and_is_named_after_its_file() {
+        for (name, text) in BUILT_IN {
+            let s = Scenario::parse(text, name).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(&s.name, name);
+            assert!(!s.description.is_empty(), "{name} has no description");
+        }
+        assert!(BUILT_IN.iter().any(|(n, _)| *n == DEFAULT));
+    }
+
+    #[test]
+    fn errors_name_file_line_and_column() {
+        let bad = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacing_m = -0.8\n";
+        let e = Scenario::parse(bad, "x.toml").unwrap_err();
+        assert_eq!((e.line, e.column), (5, 13), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("x.toml:5:13: must be a finite number > 0"),
+            "{e}"
+        );
+        let unknown = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacin_m = 0.8\n";
+        let e = Scenario::parse(unknown, "y.toml").unwrap_err();
+        assert_eq!(e.line, 5, "{e}");
+        assert!(e.message.contains("unknown field `spacin_m`"), "{e}");
+        let syntax = "schema = 1\nname = \"x\nrobot = 3\n";
+        let e = Scenario::parse(syntax, "z.toml").unwrap_err();
+        assert_eq!(e.line, 2, "{e}");
+        let e = Scenario::parse("schema = 2\nname = \"x\"\nrobot = \"aliengo\"\n", "s.toml")
+            .unwrap_err();
+        assert!(e.message.contains("schema must be 1"), "{e}");
+        let e =
+            Scenario::parse("schema = 1\nname = \"x\"\nrobot = \"spot\"\n", "r.toml").unwrap_err();
+        assert_eq!((e.line, e.column), (3, 9), "{e}");
+        assert!(!e.to_string().contains('\n'), "one line: {e}");
+    }
+
+    #[test]
+    fn missing_files_say_what_exists() {
+        let e = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
+        assert!(e.message.contains("field-row"), "{e}");
+    }
+}

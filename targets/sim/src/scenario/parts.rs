@@ -1,0 +1,211 @@
+//! The parts of a scenario file: the robot, the vineyard and its objects, the camera and
+//! detector, the task, and the odometry drift (`docs/scenarios.md` has every field's unit and
+//! default).
+
+use super::check::{
+    at_least_one, bend, non_negative, non_negative_opt, positive, probability, render_width,
+};
+use serde::{Deserialize, Serialize};
+
+/// Which robot the scenario simulates (`docs/scenarios.md`, "Robots").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobotKind {
+    /// Unitree Aliengo: 0.61 m long, RealSense D435-like camera.
+    Aliengo,
+    /// IIT HyQReal: 1.3 m long, ZED-like camera.
+    Hyqreal,
+}
+
+/// What the row is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectKind {
+    /// A grapevine trunk (or a potted vine).
+    Vine,
+    /// A red ball standing in for a vine (the paper's lab set-up).
+    Ball,
+    /// A trellis post: looks like a trunk, is not one.
+    Post,
+}
+
+/// One explicitly placed object.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// x in the world frame, metres.
+    pub x_m: f64,
+    /// y in the world frame, metres.
+    pub y_m: f64,
+    /// What it is.
+    pub kind: ObjectKind,
+}
+
+/// The vineyard.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct World {
+    /// What the rows are made of: `vine` or `ball`.
+    pub kind: ObjectKind,
+    /// Generate the rows on both sides of each aisle (false: only the rows the robot visits,
+    /// as in the paper's lab test).
+    pub both_sides: bool,
+    /// Aisles the robot walks, one after the other (2 = reach the end, turn into the next).
+    #[serde(deserialize_with = "at_least_one")]
+    pub aisles: u32,
+    /// Vines (or balls) in each row.
+    #[serde(deserialize_with = "at_least_one")]
+    pub vines_per_row: u32,
+    /// Distance between vines along a row, metres.
+    #[serde(deserialize_with = "positive")]
+    pub spacing_m: f64,
+    /// Distance between neighbouring rows (the aisle width), metres.
+    #[serde(deserialize_with = "positive")]
+    pub row_spacing_m: f64,
+    /// Random displacement of each vine from its nominal place (uniform ±), metres.
+    #[serde(deserialize_with = "non_negative")]
+    pub jitter_m: f64,
+    /// Probability that a vine is missing from its place, 0–1.
+    #[serde(deserialize_with = "probability")]
+    pub missing: f64,
+    /// A trellis post after every this many vines (0 = no posts).
+    pub posts_every: u32,
+    /// How much a row turns over its length, radians (0 = straight; |bend| < 1).
+    #[serde(deserialize_with = "bend")]
+    pub bend_rad: f64,
+    /// Explicit objects; when given, no rows are generated.
+    pub objects: Vec<Object>,
+}
+
+impl Default for World {
+    fn default() -> Self {
+        Self {
+            kind: ObjectKind::Vine,
+            both_sides: true,
+            aisles: 1,
+            vines_per_row: 20,
+            spacing_m: 0.8,
+            row_spacing_m: 2.5,
+            jitter_m: 0.03,
+            missing: 0.0,
+            posts_every: 0,
+            bend_rad: 0.0,
+            objects: Vec::new(),
+        }
+    }
+}
+
+/// Which detector turns the camera's view into trunk observations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DetectorKind {
+    /// Projects the true objects and synthesises a depth patch per detection (fast; detection
+    /// errors drawn from `miss_prob`, `post_detect_prob`, `false_positives_per_frame`).
+    #[default]
+    Oracle,
+    /// Renders RGB and depth images and runs the shipped trunk segmenter on them (the whole
+    /// chain from pixels; the oracle's detection-error knobs are not used).
+    Render,
+}
+
+/// The camera and trunk detector.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Camera {
+    /// The detector: `oracle` (default) or `render`.
+    pub detector: DetectorKind,
+    /// Width of the rendered images (`render` detector), pixels; the height keeps the robot
+    /// camera's aspect. 64–1280.
+    #[serde(deserialize_with = "render_width")]
+    pub render_width_px: u32,
+    /// `render` detector: trunks found farther than this are dropped, metres. At 256 px a trunk
+    /// beyond about 4.5 m is 2–3 px wide, and the trunks further along the row merge into one
+    /// blob whose depth lands between them.
+    #[serde(deserialize_with = "positive")]
+    pub trunk_range_m: f64,
+    /// Farthest distance a trunk is detected at, metres.
+    #[serde(deserialize_with = "positive")]
+    pub range_m: f64,
+    /// Detector frames per second (a Mask R-CNN-class segmenter on the robot runs at a few Hz).
+    #[serde(deserialize_with = "positive")]
+    pub frame_hz: f64,
+    /// Per-pixel depth noise at 1 m, metres; grows with the square of the range (stereo).
+    #[serde(deserialize_with = "non_negative")]
+    pub depth_noise_m: f64,
+    /// Per-detection depth bias at 1 m (the same for all pixels of a trunk), metres; grows
+    /// with the square of the range.
+    #[serde(deserialize_with = "non_negative")]
+    pub depth_bias_m: f64,
+    /// Fraction of a trunk's depth pixels that are holes (no return), 0–1.
+    #[serde(deserialize_with = "probability")]
+    pub hole_fraction: f64,
+    /// Probability that a visible trunk is not detected in a frame, 0–1.
+    #[serde(deserialize_with = "probability")]
+    pub miss_prob: f64,
+    /// Probability that a visible post is detected as a trunk in a frame, 0–1.
+    #[serde(deserialize_with = "probability")]
+    pub post_detect_prob: f64,
+    /// Background false detections per frame (mean), at random places in view.
+    #[serde(deserialize_with = "non_negative")]
+    pub false_positives_per_frame: f64,
+    /// Fog visibility, metres (0 = clear). The oracle sees a trunk at range z with probability
+    /// exp(−z / visibility); the renderer fades colours by exp(−d / visibility) and loses depth
+    /// returns with it.
+    #[serde(deserialize_with = "non_negative")]
+    pub fog_visibility_m: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            detector: DetectorKind::Oracle,
+            render_width_px: 256,
+            trunk_range_m: 4.5,
+            range_m: 6.0,
+            frame_hz: 5.0,
+            depth_noise_m: 0.005,
+            depth_bias_m: 0.003,
+            hole_fraction: 0.1,
+            miss_prob: 0.1,
+            post_detect_prob: 0.5,
+            false_positives_per_frame: 0.1,
+            fog_visibility_m: 0.0,
+        }
+    }
+}
+
+/// The task done at every vine.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Task {
+    /// How long the task takes, seconds.
+    #[serde(deserialize_with = "positive")]
+    pub duration_s: f64,
+}
+
+impl Default for Task {
+    fn default() -> Self {
+        Self { duration_s: 2.0 }
+    }
+}
+
+/// Odometry drift that overrides the robot model's (`docs/scenarios.md`, "Robots"). Each
+/// trial draws its own heading bias and scale error from these standard deviations.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Odometry {
+    /// Standard deviation of the per-trial heading bias, radians per metre walked (the
+    /// model's when absent).
+    #[serde(
+        deserialize_with = "non_negative_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub heading_drift_rad_per_m: Option<f64>,
+    /// Standard deviation of the per-trial scale error, a fraction (0.01 = 1 %; the model's
+    /// when absent).
+    #[serde(
+        deserialize_with = "non_negative_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub scale_drift: Option<f64>,
+}
