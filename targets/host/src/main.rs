@@ -25,6 +25,11 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             };
         }
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            Err(CliError::Usage(
+                "a subcommand is required (sim, detect, segment, seg-eval, render-scenes, replay, scenarios, demo); `vinepilot --help` says what each does".into(),
+            ))
+        }
         // A bad argument: clap's message, first line, as every other usage error.
         Err(e) => Err(CliError::Usage(
             e.render()
@@ -37,7 +42,8 @@ fn main() -> ExitCode {
         )),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        // A closed standard output (`| head`) is the reader's choice, not a failure.
+        Ok(()) | Err(CliError::Closed) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())

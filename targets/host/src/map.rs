@@ -60,7 +60,22 @@ pub fn draw(
         .chain(trial.path_true.iter().map(|p| p.1));
     let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let (y0, y1) = ys.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    let (x0, x1, y0, y1) = (x0 - 1.0, x1 + 1.0, y0 - 1.0, y1 + 1.0);
+    // Scenario coordinates are within ±10 km (`scenario::limits`); the clamp keeps the axes
+    // finite whatever a path did, since plotters' tick search does not end on a range of 1e308.
+    let bound = |v: f64| {
+        if v.is_finite() {
+            v.clamp(-1e5, 1e5)
+        } else {
+            0.0
+        }
+    };
+    let (x0, x1, y0, y1) = (
+        bound(x0 - 1.0),
+        bound(x1 + 1.0),
+        bound(y0 - 1.0),
+        bound(y1 + 1.0),
+    );
+    let (x1, y1) = (x1.max(x0 + 1.0), y1.max(y0 + 1.0));
 
     let mut chart = ChartBuilder::on(&top)
         .caption(

@@ -204,14 +204,21 @@ pub fn record_first_trial(spec: &crate::run::RunSpec<'_>, path: &Path) -> Result
     ))
 }
 
+/// Largest event log read, bytes (a 900 s trial of the 200-vine long row is about 1 MB).
+pub const MAX_LOG_BYTES: u64 = 256 << 20;
+
+/// Reads a log of at most [`MAX_LOG_BYTES`].
+fn read_log(log: &Path) -> Result<Vec<u8>, String> {
+    vinepilot_perception::limits::read_bounded(log, MAX_LOG_BYTES, "event log")
+}
+
 /// `vinepilot replay LOG --out CMDS [--compare OTHER]`. Returns a line for the user.
 pub fn replay_file(log: &Path, out: &Path, compare_with: Option<&Path>) -> Result<String, String> {
-    let bytes = std::fs::read(log).map_err(|e| format!("{}: cannot read ({e})", log.display()))?;
+    let bytes = read_log(log)?;
     let (cmds, s) = replay(&bytes).map_err(|e| format!("{}: {e}", log.display()))?;
     std::fs::write(out, &cmds).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if let Some(other) = compare_with {
-        let theirs =
-            std::fs::read(other).map_err(|e| format!("{}: cannot read ({e})", other.display()))?;
+        let theirs = read_log(other)?;
         if let Some(d) = compare(&cmds, &theirs) {
             return Err(format!(
                 "{} differs from the host's stream: {d}",

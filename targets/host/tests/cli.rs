@@ -32,7 +32,7 @@ fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
         (
             "impossible.toml",
             "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacing_m = 0\n",
-            ":5:13: must be a finite number > 0",
+            ":5:13: spacing_m must be a finite number from 0.2 to 10 metres",
         ),
         (
             "robot.toml",

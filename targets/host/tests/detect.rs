@@ -183,7 +183,7 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
                 "/nope.yaml",
                 "--colour",
             ],
-            "cannot read the camera file",
+            "--camera /nope.yaml: cannot read it",
         ),
         (
             vec!["--rgb", &r, "--depth", &dp, "--camera", "d435", "--colour"],
@@ -313,7 +313,7 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
             "bad-models/two-outputs.onnx",
             "expected a YOLOv8-seg export",
         ),
-        ("--yolo", "missing.onnx", "cannot read the model"),
+        ("--yolo", "missing.onnx", "missing.onnx: cannot read it"),
     ] {
         let path = format!("{fixtures}/{model}");
         let o = vinepilot(&[

@@ -76,9 +76,23 @@ fn sim_record_then_replay_from_the_command_line() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("final state RowComplete"), "{text}");
-    // --compare against itself passes, against another stream fails naming the frame.
+    // A second replay compared with the first passes; one that would overwrite the stream it
+    // compares with is refused, and the stream is unchanged.
+    let first = std::fs::read(&cmds).unwrap();
+    let again = d.join("again.cmds");
+    let o = vinepilot(&[
+        "replay",
+        ls,
+        "--out",
+        again.to_str().unwrap(),
+        "--compare",
+        cs,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = vinepilot(&["replay", ls, "--out", cs, "--compare", cs]);
-    assert!(o.status.success());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is the input --compare"));
+    assert_eq!(std::fs::read(&cmds).unwrap(), first);
     let mut cut = std::fs::read(&cmds).unwrap();
     cut.truncate(cut.len() / 2);
     let other = d.join("other.cmds");
@@ -88,6 +102,7 @@ fn sim_record_then_replay_from_the_command_line() {
         ls,
         "--out",
         cs,
+        "--force",
         "--compare",
         other.to_str().unwrap(),
     ]);

@@ -22,6 +22,8 @@ pub struct SegScores {
     pub instance_recall: f64,
     /// Ground-truth trunk instances.
     pub instances: usize,
+    /// `*.jpg` files without a `*_mask.png` beside them (not evaluated).
+    pub unpaired: usize,
 }
 
 /// Evaluates `det` on the pairs in `dir`.
@@ -34,18 +36,18 @@ pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String
     files.sort();
     let (mut tp, mut fp, mut fneg) = (0u64, 0u64, 0u64);
     let (mut inst_total, mut inst_found, mut images) = (0usize, 0usize, 0usize);
+    let mut unpaired = 0usize;
     for f in files {
-        let m = f.with_file_name(format!(
-            "{}_mask.png",
-            f.file_stem().and_then(|s| s.to_str()).unwrap_or_default()
-        ));
+        let Some(stem) = f.file_stem() else { continue };
+        let mut name = stem.to_os_string();
+        name.push("_mask.png");
+        let m = f.with_file_name(name);
         if !m.exists() {
+            unpaired += 1;
             continue;
         }
         let rgb = io::read_rgb(&f)?;
-        let gt = image::open(&m)
-            .map_err(|e| format!("{}: cannot read the mask ({e})", m.display()))?
-            .to_luma8();
+        let gt = crate::limits::open_image(&m, "mask")?.to_luma8();
         if (gt.width(), gt.height()) != (rgb.width, rgb.height) {
             return Err(format!(
                 "{}: mask is {}x{}, image is {}x{}",
@@ -100,6 +102,12 @@ pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String
         ));
     }
     let r = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+    if images == 0 {
+        return Err(format!(
+            "{}: no *.jpg + *_mask.png pairs to evaluate ({unpaired} *.jpg without a mask)",
+            dir.display()
+        ));
+    }
     Ok(SegScores {
         images,
         iou: r(tp, tp + fp + fneg),
@@ -111,5 +119,6 @@ pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String
             inst_found as f64 / inst_total as f64
         },
         instances: inst_total,
+        unpaired,
     })
 }

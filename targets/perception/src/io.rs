@@ -3,6 +3,8 @@
 //! (JSON or YAML). Every failure is a message that names the file and what was expected.
 
 use super::TrunkPoint;
+use crate::limits::{self, FOCAL_PX, MAX_CAMERA_BYTES, MAX_IMAGE_SIDE, check_side, open_image};
+use std::io::Read;
 use std::path::Path;
 use vinepilot_core::camera::Intrinsics;
 
@@ -18,13 +20,7 @@ pub struct RgbFile {
 
 /// Reads a PNG or JPEG as 8-bit RGB.
 pub fn read_rgb(path: &Path) -> Result<RgbFile, String> {
-    let img = image::open(path).map_err(|e| {
-        format!(
-            "{}: cannot read the RGB image ({e}); expected a PNG or JPEG",
-            path.display()
-        )
-    })?;
-    let rgb = img.to_rgb8();
+    let rgb = open_image(path, "RGB image")?.to_rgb8();
     Ok(RgbFile {
         width: rgb.width(),
         height: rgb.height(),
@@ -83,16 +79,9 @@ pub fn read_depth(path: &Path) -> Result<DepthFile, String> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
     {
-        let bytes = std::fs::read(path)
-            .map_err(|e| format!("{}: cannot read the depth image ({e})", path.display()))?;
-        return read_npy_f32(&bytes).map_err(|e| format!("{}: {e}", path.display()));
+        return read_npy_file(path).map_err(|e| format!("{}: {e}", path.display()));
     }
-    let img = image::open(path).map_err(|e| {
-        format!(
-            "{}: cannot read the depth image ({e}); expected a 16-bit PNG or a float32 .npy",
-            path.display()
-        )
-    })?;
+    let img = open_image(path, "depth image")?;
     match img {
         image::DynamicImage::ImageLuma16(d) => Ok(DepthFile {
             width: d.width(),
@@ -107,8 +96,53 @@ pub fn read_depth(path: &Path) -> Result<DepthFile, String> {
     }
 }
 
-/// Parses a NumPy `.npy` (version 1–3) holding a C-order little-endian float32 2-D array.
-pub fn read_npy_f32(bytes: &[u8]) -> Result<DepthFile, String> {
+/// A depth image's width and height from its header alone (PNG or `.npy`).
+pub fn depth_dimensions(path: &Path) -> Result<(u32, u32), String> {
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
+        return limits::image_dimensions(path, "depth image");
+    }
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(1 << 16).read_to_end(&mut head))
+        .map_err(|e| format!("{}: cannot read the depth image ({e})", path.display()))?;
+    let (w, h, _) = npy_header(&head).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((w as u32, h as u32))
+}
+
+/// Reads a `.npy` depth file: its header first (at most 64 KiB), then the data only if the
+/// shape is within [`MAX_IMAGE_SIDE`] and the file holds exactly that many samples.
+fn read_npy_file(path: &Path) -> Result<DepthFile, String> {
+    let mut f = std::fs::File::open(path).map_err(|e| format!("cannot read it ({e})"))?;
+    let len = f
+        .metadata()
+        .map_err(|e| format!("cannot read it ({e})"))?
+        .len();
+    let mut head = Vec::new();
+    (&mut f)
+        .take(1 << 16)
+        .read_to_end(&mut head)
+        .map_err(|e| format!("cannot read it ({e})"))?;
+    let (w, h, start) = npy_header(&head)?;
+    let want = start as u64 + 4 * w * h;
+    if len != want {
+        return Err(format!(
+            "{} data bytes for shape ({h}, {w}); expected {}",
+            len.saturating_sub(start as u64),
+            4 * w * h
+        ));
+    }
+    let mut bytes = head;
+    f.read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read it ({e})"))?;
+    read_npy_f32(&bytes)
+}
+
+/// The width, height and data offset of a `.npy` header of a C-order float32 2-D array, with
+/// the shape checked against [`MAX_IMAGE_SIDE`].
+fn npy_header(bytes: &[u8]) -> Result<(u64, u64, usize), String> {
     let expected = "expected a NumPy .npy of float32 ('<f4'), C order, shape (height, width)";
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(format!("not a .npy file; {expected}"));
@@ -151,9 +185,17 @@ pub fn read_npy_f32(bytes: &[u8]) -> Result<DepthFile, String> {
     let [h, w] = dims[..] else {
         return Err(format!("shape ({shape}) is not 2-D; {expected}"));
     };
-    let body = &bytes[start + hlen..];
-    if body.len() != 4 * w * h || w == 0 || h == 0 || w > u32::MAX as usize || h > u32::MAX as usize
-    {
+    check_side(w as u64, h as u64).map_err(|e| format!("{e}; {expected}"))?;
+    Ok((w as u64, h as u64, start + hlen))
+}
+
+/// Parses a NumPy `.npy` (version 1–3) holding a C-order little-endian float32 2-D array.
+pub fn read_npy_f32(bytes: &[u8]) -> Result<DepthFile, String> {
+    let expected = "expected a NumPy .npy of float32 ('<f4'), C order, shape (height, width)";
+    let (w, h, start) = npy_header(bytes)?;
+    let (w, h) = (w as usize, h as usize);
+    let body = &bytes[start..];
+    if body.len() != 4 * w * h {
         return Err(format!(
             "{} data bytes for shape ({h}, {w}); {expected}",
             body.len()
@@ -170,6 +212,16 @@ pub fn read_npy_f32(bytes: &[u8]) -> Result<DepthFile, String> {
     })
 }
 
+/// A JSON value as an error message quotes it: at most 40 characters.
+fn short_json(v: &serde_json::Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() <= 40 {
+        s
+    } else {
+        format!("{}…", s.chars().take(40).collect::<String>())
+    }
+}
+
 fn number_list(v: &serde_json::Value) -> Option<Vec<f64>> {
     v.as_array()?.iter().map(|x| x.as_f64()).collect()
 }
@@ -183,33 +235,68 @@ pub fn read_camera(spec: &str) -> Result<Intrinsics, String> {
         "zed" => return Ok(Intrinsics::zed_hd720()),
         _ => {}
     }
-    let text = std::fs::read_to_string(spec).map_err(|e| format!("{spec}: cannot read the camera file ({e}); expected a CameraInfo-style YAML/JSON file, or `d435` / `zed`"))?;
+    let bytes =
+        limits::read_bounded(Path::new(spec), MAX_CAMERA_BYTES, "camera file").map_err(|e| {
+            format!("{e}; expected a CameraInfo-style YAML/JSON file, or `d435` / `zed`")
+        })?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| format!("{spec}: the camera file is not UTF-8 text; expected YAML or JSON"))?;
     let v: serde_json::Value = serde_json::from_str(&text)
         .or_else(|_| serde_yaml_ng::from_str::<serde_json::Value>(&text))
         .map_err(|e| format!("{spec}: not JSON or YAML ({e})"))?;
-    let k = ["K", "k"]
+    let raw = ["K", "k"]
         .iter()
-        .find_map(|key| v.get(key).and_then(number_list))
-        .or_else(|| v.get("camera_matrix").and_then(|m| m.get("data")).and_then(number_list))
+        .find_map(|key| v.get(key))
+        .or_else(|| v.get("camera_matrix").and_then(|m| m.get("data")))
         .ok_or_else(|| format!("{spec}: no camera matrix; expected `K: [fx, 0, cx, 0, fy, cy, 0, 0, 1]` (sensor_msgs/CameraInfo) or `camera_matrix: {{data: [...]}}`"))?;
+    let k = number_list(raw).ok_or_else(|| {
+        format!(
+            "{spec}: K must be a list of 9 finite numbers (row-major 3x3), got {}",
+            short_json(raw)
+        )
+    })?;
     let k: [f64; 9] = k.try_into().map_err(|k: Vec<f64>| {
         format!(
             "{spec}: K has {} numbers, expected 9 (row-major 3x3)",
             k.len()
         )
     })?;
-    let dim = |a: &str, b: &str| {
-        v.get(a)
-            .or_else(|| v.get(b))
-            .and_then(|x| x.as_u64())
-            .map(|x| x as u32)
-    };
-    let (w, h) = (dim("width", "image_width"), dim("height", "image_height"));
-    let (Some(w), Some(h)) = (w, h) else {
+    if let Some(i) = k.iter().position(|x| !x.is_finite()) {
         return Err(format!(
-            "{spec}: expected the image size as `width` and `height` (or `image_width` and `image_height`)"
+            "{spec}: K must be 9 finite numbers; element {i} is {}",
+            k[i]
         ));
+    }
+    let dim = |a: &str, b: &str| -> Result<u32, String> {
+        let x = v.get(a).or_else(|| v.get(b)).ok_or_else(|| {
+            format!("{spec}: expected the image size as `width` and `height` (or `image_width` and `image_height`)")
+        })?;
+        x.as_u64()
+            .filter(|n| (1..=u64::from(MAX_IMAGE_SIDE)).contains(n))
+            .map(|n| n as u32)
+            .ok_or_else(|| {
+                format!(
+                    "{spec}: {a} must be a whole number of pixels from 1 to {MAX_IMAGE_SIDE}, got {}",
+                    short_json(x)
+                )
+            })
     };
+    let (w, h) = (dim("width", "image_width")?, dim("height", "image_height")?);
+    for (name, f) in [("fx", k[0]), ("fy", k[4])] {
+        if !(FOCAL_PX.0..=FOCAL_PX.1).contains(&f) {
+            return Err(format!(
+                "{spec}: {name} must be a focal length from {} to {} pixels, got {f:e}",
+                FOCAL_PX.0, FOCAL_PX.1
+            ));
+        }
+    }
+    for (name, c, side) in [("cx", k[2], w), ("cy", k[5], h)] {
+        if !(0.0..=f64::from(side)).contains(&c) {
+            return Err(format!(
+                "{spec}: {name} must be inside the image, 0 to {side} pixels, got {c}"
+            ));
+        }
+    }
     Intrinsics::from_k(&k, w, h).map_err(|e| format!("{spec}: {e}"))
 }
 

@@ -15,6 +15,7 @@
 pub mod colour;
 pub mod eval;
 pub mod io;
+pub mod limits;
 pub mod onnx;
 pub mod split;
 pub mod yolo;

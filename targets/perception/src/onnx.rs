@@ -38,8 +38,7 @@ impl OnnxSegmenter {
 
     /// A model from an ONNX file.
     pub fn from_path(path: &std::path::Path) -> Result<Self, String> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| format!("{}: cannot read the model ({e})", path.display()))?;
+        let bytes = crate::limits::read_bounded(path, crate::limits::MAX_MODEL_BYTES, "model")?;
         Self::from_bytes(&bytes, &path.display().to_string())
     }
 

@@ -199,14 +199,15 @@ pub struct YoloSeg {
     pub input: (u32, u32),
     /// Decoding thresholds.
     pub params: YoloParams,
+    /// Classes the model scores (`nc`).
+    classes: usize,
 }
 
 impl YoloSeg {
     /// Loads an export from a file; `size` (width, height) is used for dynamic exports
     /// (default 640×640).
     pub fn from_path(path: &std::path::Path, size: Option<(u32, u32)>) -> Result<Self, String> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| format!("{}: cannot read the model ({e})", path.display()))?;
+        let bytes = crate::limits::read_bounded(path, crate::limits::MAX_MODEL_BYTES, "model")?;
         Self::from_bytes(&bytes, size).map_err(|e| format!("{}: {e}", path.display()))
     }
 
@@ -239,10 +240,11 @@ impl YoloSeg {
             .and_then(|m| m.into_optimized())
             .and_then(|m| m.into_runnable())
             .map_err(|e| format!("cannot run at [1, 3, {h}, {w}] ({e}); {expect}"))?;
-        let m = Self {
+        let mut m = Self {
             plan,
             input: (h, w),
             params: YoloParams::default(),
+            classes: 0,
         };
         // One run on a grey image checks the outputs' shapes now rather than on the first frame.
         let o = m
@@ -259,7 +261,26 @@ impl YoloSeg {
                 "for a {w}x{h} input the outputs are {b:?} and {p:?}; {expect}"
             ));
         }
+        m.classes = b[1] - 4 - p[1];
         Ok(m)
+    }
+
+    /// How many classes the model scores.
+    pub fn class_count(&self) -> usize {
+        self.classes
+    }
+
+    /// Keeps only `classes` as trunks (empty: all); an index the model does not have is refused.
+    pub fn set_classes(&mut self, classes: &[usize]) -> Result<(), String> {
+        if let Some(c) = classes.iter().find(|&&c| c >= self.classes) {
+            return Err(format!(
+                "class {c} is not in the model, which has {} classes (0 to {})",
+                self.classes,
+                self.classes.saturating_sub(1)
+            ));
+        }
+        self.params.classes = classes.to_vec();
+        Ok(())
     }
 
     /// Runs the network on a CHW input of the model's size.

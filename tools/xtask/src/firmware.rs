@@ -185,6 +185,8 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
         "--trials",
         "1",
         "--no-timing",
+        // The xtask's own work folder: last run's files are replaced.
+        "--force",
         "--record",
     ])
     .arg(&log)
@@ -195,6 +197,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
         Command::new(host_binary())
             .arg("replay")
             .arg(&log)
+            .arg("--force")
             .arg("--out")
             .arg(&host),
         "host replay",
@@ -222,8 +225,9 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
     let o = Command::new(host_binary())
         .arg("replay")
         .arg(&log)
+        .arg("--force")
         .arg("--out")
-        .arg(&host)
+        .arg(dir.join(format!("{name}.host-again.cmds")))
         .arg("--compare")
         .arg(&fw)
         .output();
@@ -255,6 +259,7 @@ fn check_corrupt(dir: &Path) -> Result<u32, String> {
         let host = Command::new(host_binary())
             .arg("replay")
             .arg(log)
+            .arg("--force")
             .arg("--out")
             .arg(dir.join("corrupt.host.cmds"))
             .output()

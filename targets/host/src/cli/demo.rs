@@ -19,8 +19,8 @@ pub struct DemoArgs {
     /// Width of the aisle between the two sides of the row, metres.
     #[arg(long, default_value_t = 2.5, value_parser = positive_metres)]
     aisle_m: f32,
-    /// Frames each vine is seen in (the core confirms a trunk after more than 2).
-    #[arg(long, default_value_t = 5)]
+    /// Frames each vine is seen in, 1–100 (the core confirms a trunk after more than 2).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
     frames: u32,
     /// Observation noise, metres (uniform ±).
     #[arg(long, default_value_t = 0.02, value_parser = non_negative_metres)]
@@ -41,7 +41,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
         seed: a.seed,
     };
     let r = crate::demo::run(&spec, &a.method.config()).map_err(runtime)?;
-    print!("{}", r.text);
-    println!("\n{}", r.summary());
+    super::out::text(&r.text)?;
+    crate::say!("\n{}", r.summary());
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! chosen segmenter), written as DIR/trunks.json and DIR/overlay.png.
 
 use super::error::{CliError, load_model, runtime, usage};
+use super::paths::Paths;
 use super::values::{positive_scale, share_f32};
 use std::path::PathBuf;
 use vinepilot_core::Config;
@@ -39,16 +40,43 @@ pub struct DetectArgs {
     /// YOLO: the class indices that are trunks (default: all).
     #[arg(long, value_delimiter = ',')]
     yolo_classes: Vec<usize>,
-    /// Output directory.
+    /// Output folder: DIR/trunks.json and DIR/overlay.png. A folder from an earlier run is
+    /// reused and its files replaced; see --force.
     #[arg(long, default_value = "vinepilot-out")]
     out: PathBuf,
+    /// Overwrite trunks.json and overlay.png in a folder that holds other things too.
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `vinepilot detect`.
 pub fn run(a: &DetectArgs) -> Result<(), CliError> {
+    let mut paths = Paths::new(a.force);
+    paths.input("--rgb", &a.rgb)?;
+    paths.input("--depth", &a.depth)?;
+    if !matches!(a.camera.as_str(), "d435" | "zed") {
+        paths.input("--camera", std::path::Path::new(&a.camera))?;
+    }
+    for (what, m) in [("--model", &a.model), ("--yolo", &a.yolo)] {
+        if let Some(m) = m {
+            paths.input(what, m)?;
+        }
+    }
+    paths.out_dir(&a.out, &["trunks.json".into(), "overlay.png".into()])?;
+    paths.check()?;
+    // The sizes from the headers first: a mismatch is refused before any pixel is read.
+    let camera = io::read_camera(&a.camera).map_err(usage)?;
+    let (rw, rh) = perception::limits::image_dimensions(&a.rgb, "RGB image").map_err(usage)?;
+    let (dw, dh) = io::depth_dimensions(&a.depth).map_err(usage)?;
+    if (rw, rh) != (dw, dh) || (rw, rh) != (camera.width(), camera.height()) {
+        return Err(usage(format!(
+            "sizes differ: RGB is {rw}x{rh}, depth is {dw}x{dh}, camera is {}x{}; expected all the same",
+            camera.width(),
+            camera.height()
+        )));
+    }
     let rgb = io::read_rgb(&a.rgb).map_err(usage)?;
     let depth = io::read_depth(&a.depth).map_err(usage)?;
-    let camera = io::read_camera(&a.camera).map_err(usage)?;
     let mut buf = Vec::new();
     let dimg = depth
         .image(a.depth_scale, &mut buf)
@@ -58,7 +86,8 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
     } else if let Some(y) = &a.yolo {
         let mut m = perception::yolo::YoloSeg::from_path(y, None).map_err(usage)?;
         m.params.conf = a.yolo_conf;
-        m.params.classes = a.yolo_classes.clone();
+        m.set_classes(&a.yolo_classes)
+            .map_err(|e| usage(format!("--yolo-classes: {e}")))?;
         Box::new(m)
     } else {
         Box::new(load_model(a.model.as_deref())?)
@@ -71,19 +100,23 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
     let cfg = Config::robust().depth;
     let (trunks, scores) =
         perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(usage)?;
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| usage(format!("cannot create {}: {e}", a.out.display())))?;
     let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
     io::write_trunks(&tj, det.name(), rgb.width, rgb.height, &trunks)
         .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))
         .map_err(runtime)?;
     for t in &trunks {
-        println!(
+        crate::say!(
             "trunk at pixel ({}, {}): depth {:.3} m, point [{:.3}, {:.3}, {:.3}] m, quality {:.2}",
-            t.u, t.v, t.depth_m, t.xyz_m[0], t.xyz_m[1], t.xyz_m[2], t.quality
+            t.u,
+            t.v,
+            t.depth_m,
+            t.xyz_m[0],
+            t.xyz_m[1],
+            t.xyz_m[2],
+            t.quality
         );
     }
-    println!(
+    crate::say!(
         "{} trunks; wrote {} and {}",
         trunks.len(),
         tj.display(),

@@ -11,6 +11,9 @@ pub enum CliError {
     Usage(String),
     /// The work failed on valid input (exit code 1).
     Runtime(String),
+    /// The reader of standard output went away (`| head`): the command stops quietly
+    /// (exit code 0).
+    Closed,
 }
 
 impl CliError {
@@ -19,20 +22,58 @@ impl CliError {
         match self {
             CliError::Usage(_) => 2,
             CliError::Runtime(_) => 1,
+            CliError::Closed => 0,
         }
     }
 }
 
 impl std::fmt::Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (CliError::Usage(m) | CliError::Runtime(m)) = self;
-        // One line, whatever the cause printed.
-        let line: Vec<&str> = m.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-        f.write_str(&line.join("; "))
+        let m = match self {
+            CliError::Usage(m) | CliError::Runtime(m) => m.as_str(),
+            CliError::Closed => "standard output was closed",
+        };
+        f.write_str(&one_line(m))
     }
 }
 
 impl std::error::Error for CliError {}
+
+/// Most characters of an error line (a longer one is cut in the middle).
+pub const MAX_MESSAGE_CHARS: usize = 300;
+
+/// `m` as one line: its lines joined with "; ", every word over 120 characters (not a path,
+/// but a quoted key or value) cut to its first 40 and last 10 (a quoted key or value may be megabytes long), and the whole at most
+/// [`MAX_MESSAGE_CHARS`].
+pub fn one_line(m: &str) -> String {
+    let joined = m
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    let words: Vec<String> = joined
+        .split(' ')
+        .map(|w| {
+            let n = w.chars().count();
+            if n <= 120 {
+                w.to_string()
+            } else {
+                let head: String = w.chars().take(40).collect();
+                let tail: String = w.chars().skip(n - 10).collect();
+                format!("{head}…({n} characters)…{tail}")
+            }
+        })
+        .collect();
+    let line = words.join(" ");
+    let n = line.chars().count();
+    if n <= MAX_MESSAGE_CHARS {
+        return line;
+    }
+    let head: String = line.chars().take(MAX_MESSAGE_CHARS - 60).collect();
+    let tail: String = line.chars().skip(n - 50).collect();
+    format!("{head} … {tail}")
+}
 
 /// A usage error (exit code 2).
 pub fn usage(m: impl Into<String>) -> CliError {

@@ -12,6 +12,9 @@
 mod demo;
 mod detect;
 pub mod error;
+mod help;
+pub mod out;
+pub mod paths;
 mod render_scenes;
 mod replay;
 mod scenarios;
@@ -27,7 +30,7 @@ use clap::{Parser, Subcommand};
 /// Vineyard navigation for legged robots: RGB-D trunk detections to waypoints that stop the
 /// robot abreast of every vine.
 #[derive(Parser, Debug)]
-#[command(name = "vinepilot", version, about, long_about = None, propagate_version = true, after_help = EXIT_CODES)]
+#[command(name = "vinepilot", version, about, long_about = None, propagate_version = true, after_help = help::plain())]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -38,34 +41,34 @@ enum Command {
     /// Walk a simulated vineyard with the real navigation core, measure it, and write
     /// DIR/report.json and DIR/map.svg. With no flags: a 20-vine field row with a HyQReal-like
     /// robot.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::sim())]
     Sim(sim::SimArgs),
     /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
     /// camera optical frame, quality) and DIR/overlay.png.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::perception())]
     Detect(detect::DetectArgs),
     /// Segment images with the trunk model: DIR/<stem>_mask.png (0 / 255) at each image's size.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::perception())]
     Segment(segment::SegmentArgs),
     /// Evaluate the trunk model on a folder of *.jpg + *_mask.png pairs: pixel IoU, precision,
     /// recall, and instance recall.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::perception())]
     SegEval(seg_eval::SegEvalArgs),
     /// Render random vineyard scenes with ground-truth masks (synthetic training data):
     /// DIR/scene-NNNNN.jpg, _mask.png (0 / 255) and _depth.png (16-bit mm).
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::render_scenes())]
     RenderScenes(render_scenes::RenderScenesArgs),
     /// Replay an event log (`.vplog`, from `sim --record`) through the navigator, as the
     /// firmware does, and write the command stream it produces.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::replay())]
     Replay(replay::ReplayArgs),
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::plain())]
     Scenarios(scenarios::ScenariosArgs),
     /// Feed a fixed vineyard row of noisy observations through the core and print the trunks,
     /// the row and the waypoints it finds.
-    #[command(after_help = EXIT_CODES)]
+    #[command(after_help = help::demo())]
     Demo(demo::DemoArgs),
 }
 

@@ -2,17 +2,22 @@
 //! synthetic training data.
 
 use super::error::{CliError, runtime};
+use super::paths::Paths;
 use super::values::share;
 use std::path::PathBuf;
 
 /// The flags of `vinepilot render-scenes`.
 #[derive(clap::Args, Debug)]
 pub struct RenderScenesArgs {
-    /// Output folder.
+    /// Output folder: DIR/scene-NNNNN.jpg, _mask.png and _depth.png. A folder from an earlier
+    /// run is reused and its files replaced; see --force.
     #[arg(long)]
     out: PathBuf,
-    /// Number of scenes.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    /// Overwrite scene files in a folder that holds other things too.
+    #[arg(long)]
+    force: bool,
+    /// Number of scenes, 1–100000.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     count: u64,
     /// Seed of the set (scene i is a pure function of seed and i).
     #[arg(long, default_value_t = 1)]
@@ -27,11 +32,22 @@ pub struct RenderScenesArgs {
 
 /// Runs `vinepilot render-scenes`.
 pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
+    let names: Vec<std::ffi::OsString> = (0..a.count)
+        .flat_map(|i| {
+            ["jpg", "_mask.png", "_depth.png"].map(|s| {
+                let sep = if s == "jpg" { "." } else { "" };
+                format!("scene-{i:05}{sep}{s}").into()
+            })
+        })
+        .collect();
+    let mut paths = Paths::new(a.force);
+    paths.out_dir(&a.out, &names)?;
+    paths.check()?;
     let opt = vinepilot_sim::scenes::SceneOptions {
         width_px: a.width,
         fog_share: a.fog_share,
     };
     vinepilot_sim::scenes::write_set(&a.out, a.seed, a.count, &opt).map_err(runtime)?;
-    println!("wrote {} scenes to {}", a.count, a.out.display());
+    crate::say!("wrote {} scenes to {}", a.count, a.out.display());
     Ok(())
 }

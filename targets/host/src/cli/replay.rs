@@ -2,6 +2,7 @@
 //! command stream it produces (optionally compared with another).
 
 use super::error::{CliError, usage};
+use super::paths::Paths;
 use std::path::PathBuf;
 
 /// The flags of `vinepilot replay`.
@@ -16,11 +17,21 @@ pub struct ReplayArgs {
     /// first differing frame, unless they are byte-identical.
     #[arg(long, value_name = "CMDS")]
     compare: Option<PathBuf>,
+    /// Overwrite --out if it exists.
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `vinepilot replay`.
 pub fn run(a: &ReplayArgs) -> Result<(), CliError> {
+    let mut paths = Paths::new(a.force);
+    paths.input("LOG", &a.log)?;
+    if let Some(c) = &a.compare {
+        paths.input("--compare", c)?;
+    }
+    paths.out_file("--out", &a.out)?;
+    paths.check()?;
     let msg = crate::vplog::replay_file(&a.log, &a.out, a.compare.as_deref()).map_err(usage)?;
-    println!("{msg}");
+    crate::say!("{msg}");
     Ok(())
 }

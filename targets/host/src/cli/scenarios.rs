@@ -29,7 +29,7 @@ pub fn run(a: &ScenariosArgs) -> Result<(), CliError> {
                 let d = scenario::Scenario::parse(text, name)
                     .map(|s| s.description)
                     .unwrap_or_default();
-                println!("{name:<16} {d}");
+                crate::say!("{name:<16} {d}");
             }
             Ok(())
         }
@@ -42,7 +42,7 @@ pub fn run(a: &ScenariosArgs) -> Result<(), CliError> {
                         "no built-in scenario `{name}`; `vinepilot scenarios` lists them"
                     ))
                 })?;
-            print!("{text}");
+            super::out::text(text)?;
             Ok(())
         }
     }

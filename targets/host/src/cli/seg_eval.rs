@@ -16,15 +16,25 @@ pub struct SegEvalArgs {
 
 /// Runs `vinepilot seg-eval`.
 pub fn run(a: &SegEvalArgs) -> Result<(), CliError> {
+    let mut paths = super::paths::Paths::new(false);
+    paths.input("--dataset", &a.dataset)?;
+    if let Some(m) = &a.model {
+        paths.input("--model", m)?;
+    }
+    paths.check()?;
     let mut m = load_model(a.model.as_deref())?;
     let s = vinepilot_perception::eval::evaluate(&mut m, &a.dataset).map_err(usage)?;
-    println!("images           {}", s.images);
-    println!("IoU              {:.3}", s.iou);
-    println!("precision        {:.3}", s.precision);
-    println!("recall           {:.3}", s.recall);
-    println!(
+    crate::say!("images           {}", s.images);
+    crate::say!("IoU              {:.3}", s.iou);
+    crate::say!("precision        {:.3}", s.precision);
+    crate::say!("recall           {:.3}", s.recall);
+    crate::say!(
         "instance recall  {:.3} ({} trunks)",
-        s.instance_recall, s.instances
+        s.instance_recall,
+        s.instances
     );
+    if s.unpaired > 0 {
+        crate::say!("skipped          {} *.jpg without a *_mask.png", s.unpaired);
+    }
     Ok(())
 }

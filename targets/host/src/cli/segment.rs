@@ -2,6 +2,9 @@
 //! (0 / 255) at the image's own size.
 
 use super::error::{CliError, load_model, runtime, usage};
+use super::paths::{Paths, with_suffix};
+use std::collections::HashMap;
+use std::ffi::OsString;
 use std::path::PathBuf;
 use vinepilot_perception::{Rgb, Segmenter, io};
 
@@ -14,17 +17,53 @@ pub struct SegmentArgs {
     /// A trunk segmentation model (ONNX) instead of the shipped one.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Output directory: DIR/<stem>_mask.png (0 / 255) for each image.
+    /// Output folder: DIR/<stem>_mask.png (0 / 255) for each image. Existing masks are only
+    /// replaced in vinepilot's own output folder, or with --force.
     #[arg(long)]
     out: PathBuf,
+    /// Overwrite existing masks in a folder that holds other things too (a dataset's own
+    /// `*_mask.png` are ground truth: think twice).
+    #[arg(long)]
+    force: bool,
+}
+
+/// Each image's mask name, `<stem>_mask.png` (the stem's bytes kept); two images of one stem
+/// are refused.
+fn mask_names(images: &[PathBuf]) -> Result<Vec<OsString>, CliError> {
+    let mut by_name: HashMap<OsString, &PathBuf> = HashMap::new();
+    let mut names = Vec::new();
+    for p in images {
+        let stem = p
+            .file_stem()
+            .ok_or_else(|| usage(format!("{}: expected an image file", p.display())))?;
+        let n = with_suffix(stem, "_mask.png");
+        if let Some(other) = by_name.insert(n.clone(), p) {
+            return Err(usage(format!(
+                "{} and {} would both write {}; segment them into different --out folders",
+                other.display(),
+                p.display(),
+                std::path::Path::new(&n).display()
+            )));
+        }
+        names.push(n);
+    }
+    Ok(names)
 }
 
 /// Runs `vinepilot segment`.
 pub fn run(a: &SegmentArgs) -> Result<(), CliError> {
-    let mut m = load_model(a.model.as_deref())?;
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| usage(format!("cannot create {}: {e}", a.out.display())))?;
+    let names = mask_names(&a.images)?;
+    let mut paths = Paths::new(a.force);
     for p in &a.images {
+        paths.input("IMAGE", p)?;
+    }
+    if let Some(m) = &a.model {
+        paths.input("--model", m)?;
+    }
+    paths.out_dir(&a.out, &names)?;
+    paths.check()?;
+    let mut m = load_model(a.model.as_deref())?;
+    for (p, name) in a.images.iter().zip(&names) {
         let rgb = io::read_rgb(p).map_err(usage)?;
         let mut scores = vec![0u8; (rgb.width * rgb.height) as usize];
         m.segment(
@@ -40,8 +79,7 @@ pub fn run(a: &SegmentArgs) -> Result<(), CliError> {
             .iter()
             .map(|&s| if s >= 128 { 255 } else { 0 })
             .collect();
-        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
-        let out = a.out.join(format!("{stem}_mask.png"));
+        let out = a.out.join(name);
         let img = image::GrayImage::from_raw(rgb.width, rgb.height, bin).ok_or_else(|| {
             runtime(format!(
                 "{}: the mask does not match the image's size",
@@ -50,7 +88,7 @@ pub fn run(a: &SegmentArgs) -> Result<(), CliError> {
         })?;
         img.save(&out)
             .map_err(|e| runtime(format!("cannot write {}: {e}", out.display())))?;
-        println!("{}", out.display());
+        crate::say!("{}", out.display());
     }
     Ok(())
 }

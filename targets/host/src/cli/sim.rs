@@ -3,6 +3,7 @@
 //! with `--record`.
 
 use super::error::{CliError, runtime, usage};
+use super::paths::Paths;
 use super::values::Method;
 use crate::{report, run};
 use std::path::PathBuf;
@@ -14,8 +15,8 @@ pub struct SimArgs {
     /// A built-in scenario name (see `vinepilot scenarios`) or a scenario TOML file.
     #[arg(long, default_value = scenario::DEFAULT)]
     scenario: String,
-    /// Trials to run (default: the scenario's own count).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    /// Trials to run (default: the scenario's own count), 1–10000.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=vinepilot_sim::scenario::limits::MAX_TRIALS as i64))]
     trials: Option<u32>,
     /// Seed of the run (default: the scenario's own); trial i runs with a seed derived from it.
     #[arg(long)]
@@ -28,12 +29,17 @@ pub struct SimArgs {
     /// (writes DIR/paper/ and DIR/robust/).
     #[arg(long)]
     compare: bool,
-    /// Output directory.
+    /// Output folder: DIR/report.json and DIR/map.svg (with --compare, DIR/paper/ and
+    /// DIR/robust/). A folder from an earlier run is reused and its files replaced; see --force.
     #[arg(long, default_value = "vinepilot-out")]
     out: PathBuf,
-    /// Worker threads (0 = one per core). The report is identical for any count.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
+    /// Overwrite existing files that are not in vinepilot's own output folder (--record's file,
+    /// or --out's files in a folder of other things).
+    #[arg(long)]
+    force: bool,
+    /// Worker threads, 0–256 (0 = one per core). The report is identical for any count.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+    threads: u16,
     /// Leave wall-clock timing out of report.json (then the file is a pure function of
     /// scenario, method and seed).
     #[arg(long)]
@@ -52,6 +58,24 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
     } else {
         vec![a.method]
     };
+    let dir_of = |p: Method| {
+        if a.compare {
+            a.out.join(p.name())
+        } else {
+            a.out.clone()
+        }
+    };
+    let mut paths = Paths::new(a.force);
+    if !scenario::BUILT_IN.iter().any(|(n, _)| *n == a.scenario) {
+        paths.input("--scenario", std::path::Path::new(&a.scenario))?;
+    }
+    for &p in &methods {
+        paths.out_dir(&dir_of(p), &["report.json".into(), "map.svg".into()])?;
+    }
+    if let Some(r) = &a.record {
+        paths.out_file("--record", r)?;
+    }
+    paths.check()?;
     let mut reports = Vec::new();
     for p in methods {
         let spec = run::RunSpec {
@@ -60,27 +84,23 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
             config: p.config(),
             trials: a.trials.unwrap_or(sc.trials),
             seed: a.seed.unwrap_or(sc.seed),
-            threads: a.threads,
+            threads: usize::from(a.threads),
             timing: !a.no_timing,
             progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
         };
         let (report, trials) = run::run(&spec).map_err(runtime)?;
-        let dir = if a.compare {
-            a.out.join(p.name())
-        } else {
-            a.out.clone()
-        };
+        let dir = dir_of(p);
         run::write_outputs(&dir, &report, &trials).map_err(runtime)?;
         reports.push((report, dir));
         if let Some(path) = &a.record {
             let msg = crate::vplog::record_first_trial(&spec, path).map_err(runtime)?;
-            println!("{msg}");
+            crate::say!("{msg}");
         }
     }
     let refs: Vec<&report::Report> = reports.iter().map(|(r, _)| r).collect();
-    print!("{}", run::summary(&refs));
+    super::out::text(&run::summary(&refs))?;
     for (_, dir) in &reports {
-        println!(
+        crate::say!(
             "wrote {} and {}",
             dir.join("report.json").display(),
             dir.join("map.svg").display()

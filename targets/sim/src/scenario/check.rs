@@ -34,43 +34,6 @@ pub(super) fn render_width<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Er
     }
 }
 
-pub(super) fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be a finite number > 0, got {v}"
-        )))
-    }
-}
-
-pub(super) fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be a finite number >= 0, got {v}"
-        )))
-    }
-}
-
-pub(super) fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be a finite number, got {v}"
-        )))
-    }
-}
-
-pub(super) fn non_negative_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    non_negative(d).map(Some)
-}
-
 pub(super) fn probability<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     let v = f64::deserialize(d)?;
     if (0.0..=1.0).contains(&v) {
@@ -79,15 +42,6 @@ pub(super) fn probability<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Err
         Err(D::Error::custom(format!(
             "must be a probability in 0..1, got {v}"
         )))
-    }
-}
-
-pub(super) fn at_least_one<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    let v = u32::deserialize(d)?;
-    if v >= 1 {
-        Ok(v)
-    } else {
-        Err(D::Error::custom("must be at least 1"))
     }
 }
 

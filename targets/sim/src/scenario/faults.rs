@@ -2,10 +2,8 @@
 //! and tasks, odometry jumps and slips, an e-stop) and random sensor faults (`[sensor_faults]`:
 //! dropped, delayed, stale and NaN observations and poses, applied by hal's seeded injectors).
 
-use super::check::{
-    at_least_one, finite, non_negative, non_negative_opt, one_f64, one_u32, probability,
-    short_duration,
-};
+use super::check::{one_f64, one_u32, probability, short_duration};
+use super::limits;
 use serde::{Deserialize, Serialize};
 use vinepilot_core::Duration;
 use vinepilot_hal::fault::FaultPlan;
@@ -39,29 +37,29 @@ pub struct Fault {
     /// What happens.
     pub kind: FaultKind,
     /// When, seconds after the start.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::at_s")]
     pub at_s: f64,
     /// How long, seconds: the camera loss (default 5 s), or the slip (default 0.5 s).
     #[serde(
         default,
-        deserialize_with = "non_negative_opt",
+        deserialize_with = "limits::fault_s",
         skip_serializing_if = "Option::is_none"
     )]
     pub duration_s: Option<f64>,
     /// How many goals or tasks fail (goal-failure, task-failure).
-    #[serde(default = "one_u32", deserialize_with = "at_least_one")]
+    #[serde(default = "one_u32", deserialize_with = "limits::fault_count")]
     pub count: u32,
     /// How far the odometry jumps (odometry-jump), metres.
-    #[serde(default = "one_f64", deserialize_with = "non_negative")]
+    #[serde(default = "one_f64", deserialize_with = "limits::jump")]
     pub jump_m: f64,
     /// `slip`: how far the odometry estimate slips along the world x axis, metres.
-    #[serde(default, deserialize_with = "finite")]
+    #[serde(default, deserialize_with = "limits::slip")]
     pub dx_m: f64,
     /// `slip`: how far it slips along the world y axis, metres.
-    #[serde(default, deserialize_with = "finite")]
+    #[serde(default, deserialize_with = "limits::slip")]
     pub dy_m: f64,
     /// `slip`: how far its heading turns, radians.
-    #[serde(default, deserialize_with = "finite")]
+    #[serde(default, deserialize_with = "limits::turn")]
     pub dyaw_rad: f64,
 }
 

@@ -8,12 +8,13 @@
 
 mod check;
 mod faults;
+pub mod limits;
 mod parts;
 
 pub use faults::{Fault, FaultKind, ObservationFaults, PoseFaults, SensorFaults};
 pub use parts::{Camera, DetectorKind, Object, ObjectKind, Odometry, RobotKind, Task, World};
 
-use check::{at_least_one, one_u32, positive, schema_1};
+use check::{one_u32, schema_1};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -100,21 +101,22 @@ pub struct Scenario {
     /// File format version; must be 1.
     #[serde(deserialize_with = "schema_1")]
     pub schema: u32,
-    /// Short name, shown in reports.
+    /// Short name, shown in reports (one line, at most 200 characters).
+    #[serde(deserialize_with = "limits::short_text")]
     pub name: String,
-    /// One line on what it shows.
-    #[serde(default)]
+    /// One line on what it shows (at most 200 characters).
+    #[serde(default, deserialize_with = "limits::short_text")]
     pub description: String,
     /// The robot.
     pub robot: RobotKind,
     /// Trials when the command line does not say.
-    #[serde(default = "one_u32", deserialize_with = "at_least_one")]
+    #[serde(default = "one_u32", deserialize_with = "limits::trials")]
     pub trials: u32,
     /// Seed when the command line does not say.
     #[serde(default = "one_u64")]
     pub seed: u64,
     /// A trial stops after this much simulated time, seconds.
-    #[serde(default = "max_time", deserialize_with = "positive")]
+    #[serde(default = "max_time", deserialize_with = "limits::max_time")]
     pub max_time_s: f64,
     /// The vineyard.
     #[serde(default)]
@@ -129,11 +131,15 @@ pub struct Scenario {
     #[serde(default)]
     pub odometry: Odometry,
     /// Faults on a schedule.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_faults")]
     pub faults: Vec<Fault>,
     /// Random sensor faults (hal's injectors; none by default).
     #[serde(default, skip_serializing_if = "SensorFaults::is_none")]
     pub sensor_faults: SensorFaults,
+}
+
+fn bounded_faults<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Fault>, D::Error> {
+    limits::bounded(d, limits::MAX_FAULTS, "faults")
 }
 
 fn one_u64() -> u64 {
@@ -141,6 +147,58 @@ fn one_u64() -> u64 {
 }
 fn max_time() -> f64 {
     900.0
+}
+
+/// Reads a scenario file of at most [`limits::MAX_SCENARIO_BYTES`].
+fn read_bounded(path: &str) -> std::io::Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)?;
+    if f.metadata()?.is_dir() {
+        return Err(std::io::Error::other("it is a folder"));
+    }
+    let mut text = String::new();
+    f.take(limits::MAX_SCENARIO_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > limits::MAX_SCENARIO_BYTES {
+        return Err(std::io::Error::other(format!(
+            "larger than {} bytes, the most a scenario file may be",
+            limits::MAX_SCENARIO_BYTES
+        )));
+    }
+    Ok(text)
+}
+
+/// `m` with every word longer than 60 characters cut to its first 40 and last 10 (a TOML
+/// error quotes the offending key or value, which may be megabytes long).
+fn shorten(m: &str) -> String {
+    m.split(' ')
+        .map(|w| {
+            let n = w.chars().count();
+            if n <= 60 {
+                w.to_string()
+            } else {
+                let head: String = w.chars().take(40).collect();
+                let tail: String = w.chars().skip(n - 10).collect();
+                format!("{head}…({n} characters)…{tail}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The key a value at byte `at` is written for (`spacing_m = -0.8`, or `y_m` in an inline
+/// table), if the text before it on its line is `KEY =`.
+fn key_before(text: &str, at: usize) -> Option<&str> {
+    let before = text.get(..at)?;
+    let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+    let (left, _) = line.rsplit_once('=')?;
+    let key = left.trim_end().rsplit([' ', '{', ',', '\t']).next()?.trim();
+    (!key.is_empty()
+        && key.len() <= 60
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.'))
+    .then_some(key)
 }
 
 /// 1-based line and column of byte `offset` in `text`.
@@ -155,17 +213,39 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 impl Scenario {
-    /// Parses scenario `text` read from `file` (used in error messages).
+    /// Parses scenario `text` read from `file` (used in error messages), then checks what
+    /// no single field can: the world must be physically sensible.
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
-        toml::from_str::<Scenario>(text).map_err(|e| {
+        let s = toml::from_str::<Scenario>(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
+            let message = shorten(&e.message().trim().replace('\n', " "));
+            // A value's check does not know its key: name it from the text before the value.
+            let key = e.span().and_then(|s| key_before(text, s.start));
             ScenarioError {
                 file: file.to_string(),
                 line,
                 column,
-                message: e.message().trim().replace('\n', " "),
+                message: match key {
+                    Some(k) if message.starts_with("must be") => format!("{k} {message}"),
+                    _ => message,
+                },
             }
-        })
+        })?;
+        let w = &s.world;
+        if w.jitter_m * 2.0 >= w.spacing_m {
+            let at = text.find("jitter_m").map_or((0, 0), |i| line_col(text, i));
+            return Err(ScenarioError {
+                file: file.to_string(),
+                line: at.0,
+                column: at.1,
+                message: format!(
+                    "jitter_m ({} m) must be less than half of spacing_m ({} m), so that neighbouring vines cannot swap places",
+                    limits::show(w.jitter_m),
+                    limits::show(w.spacing_m)
+                ),
+            });
+        }
+        Ok(s)
     }
 
     /// A built-in scenario by name, or a file by path.
@@ -173,18 +253,22 @@ impl Scenario {
         if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
             return Scenario::parse(text, &format!("{name}.toml"));
         }
-        let text = std::fs::read_to_string(name_or_path).map_err(|e| ScenarioError {
+        let text = read_bounded(name_or_path).map_err(|e| ScenarioError {
             file: name_or_path.to_string(),
             line: 0,
             column: 0,
-            message: format!(
-                "cannot read it ({e}); built-in scenarios are: {}",
-                BUILT_IN
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            message: if e.kind() == std::io::ErrorKind::NotFound {
+                format!(
+                    "no such file, and no built-in scenario of that name; built-in scenarios are: {}",
+                    BUILT_IN
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            } else {
+                format!("cannot read it ({e})")
+            },
         })?;
         Scenario::parse(&text, name_or_path)
     }
@@ -210,8 +294,9 @@ mod tests {
         let e = Scenario::parse(bad, "x.toml").unwrap_err();
         assert_eq!((e.line, e.column), (5, 13), "{e}");
         assert!(
-            e.to_string()
-                .starts_with("x.toml:5:13: must be a finite number > 0"),
+            e.to_string().starts_with(
+                "x.toml:5:13: spacing_m must be a finite number from 0.2 to 10 metres, got -0.8"
+            ),
             "{e}"
         );
         let unknown = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacin_m = 0.8\n";

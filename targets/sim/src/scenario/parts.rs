@@ -2,9 +2,8 @@
 //! detector, the task, and the odometry drift (`docs/scenarios.md` has every field's unit and
 //! default).
 
-use super::check::{
-    at_least_one, bend, non_negative, non_negative_opt, positive, probability, render_width,
-};
+use super::check::{bend, probability, render_width};
+use super::limits;
 use serde::{Deserialize, Serialize};
 
 /// Which robot the scenario simulates (`docs/scenarios.md`, "Robots").
@@ -33,9 +32,11 @@ pub enum ObjectKind {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Object {
-    /// x in the world frame, metres.
+    /// x in the world frame, metres (within ±10 km).
+    #[serde(deserialize_with = "limits::coordinate")]
     pub x_m: f64,
-    /// y in the world frame, metres.
+    /// y in the world frame, metres (within ±10 km).
+    #[serde(deserialize_with = "limits::coordinate")]
     pub y_m: f64,
     /// What it is.
     pub kind: ObjectKind,
@@ -51,29 +52,31 @@ pub struct World {
     /// as in the paper's lab test).
     pub both_sides: bool,
     /// Aisles the robot walks, one after the other (2 = reach the end, turn into the next).
-    #[serde(deserialize_with = "at_least_one")]
+    #[serde(deserialize_with = "limits::aisles")]
     pub aisles: u32,
     /// Vines (or balls) in each row.
-    #[serde(deserialize_with = "at_least_one")]
+    #[serde(deserialize_with = "limits::vines")]
     pub vines_per_row: u32,
     /// Distance between vines along a row, metres.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::spacing")]
     pub spacing_m: f64,
     /// Distance between neighbouring rows (the aisle width), metres.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::row_spacing")]
     pub row_spacing_m: f64,
     /// Random displacement of each vine from its nominal place (uniform ±), metres.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::jitter")]
     pub jitter_m: f64,
     /// Probability that a vine is missing from its place, 0–1.
     #[serde(deserialize_with = "probability")]
     pub missing: f64,
     /// A trellis post after every this many vines (0 = no posts).
+    #[serde(deserialize_with = "limits::posts_every")]
     pub posts_every: u32,
     /// How much a row turns over its length, radians (0 = straight; |bend| < 1).
     #[serde(deserialize_with = "bend")]
     pub bend_rad: f64,
     /// Explicit objects; when given, no rows are generated.
+    #[serde(deserialize_with = "objects")]
     pub objects: Vec<Object>,
 }
 
@@ -121,20 +124,20 @@ pub struct Camera {
     /// `render` detector: trunks found farther than this are dropped, metres. At 256 px a trunk
     /// beyond about 4.5 m is 2–3 px wide, and the trunks further along the row merge into one
     /// blob whose depth lands between them.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::trunk_range")]
     pub trunk_range_m: f64,
     /// Farthest distance a trunk is detected at, metres.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::trunk_range")]
     pub range_m: f64,
     /// Detector frames per second (a Mask R-CNN-class segmenter on the robot runs at a few Hz).
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::frame_hz")]
     pub frame_hz: f64,
     /// Per-pixel depth noise at 1 m, metres; grows with the square of the range (stereo).
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::depth_error")]
     pub depth_noise_m: f64,
     /// Per-detection depth bias at 1 m (the same for all pixels of a trunk), metres; grows
     /// with the square of the range.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::depth_error")]
     pub depth_bias_m: f64,
     /// Fraction of a trunk's depth pixels that are holes (no return), 0–1.
     #[serde(deserialize_with = "probability")]
@@ -146,12 +149,12 @@ pub struct Camera {
     #[serde(deserialize_with = "probability")]
     pub post_detect_prob: f64,
     /// Background false detections per frame (mean), at random places in view.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::per_frame")]
     pub false_positives_per_frame: f64,
     /// Fog visibility, metres (0 = clear). The oracle sees a trunk at range z with probability
     /// exp(−z / visibility); the renderer fades colours by exp(−d / visibility) and loses depth
     /// returns with it.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "limits::fog")]
     pub fog_visibility_m: f64,
 }
 
@@ -179,7 +182,7 @@ impl Default for Camera {
 #[serde(deny_unknown_fields, default)]
 pub struct Task {
     /// How long the task takes, seconds.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "limits::task_s")]
     pub duration_s: f64,
 }
 
@@ -197,15 +200,19 @@ pub struct Odometry {
     /// Standard deviation of the per-trial heading bias, radians per metre walked (the
     /// model's when absent).
     #[serde(
-        deserialize_with = "non_negative_opt",
+        deserialize_with = "limits::heading_drift",
         skip_serializing_if = "Option::is_none"
     )]
     pub heading_drift_rad_per_m: Option<f64>,
     /// Standard deviation of the per-trial scale error, a fraction (0.01 = 1 %; the model's
     /// when absent).
     #[serde(
-        deserialize_with = "non_negative_opt",
+        deserialize_with = "limits::scale_drift",
         skip_serializing_if = "Option::is_none"
     )]
     pub scale_drift: Option<f64>,
+}
+
+fn objects<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Object>, D::Error> {
+    limits::bounded(d, limits::MAX_OBJECTS, "objects")
 }

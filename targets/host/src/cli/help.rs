@@ -1,0 +1,86 @@
+//! The texts after each subcommand's `--help`: its limits (from the named constants, so the
+//! help cannot drift from what is enforced; `docs/limits.md` has the whole table), the path
+//! policy, and the exit codes.
+
+use super::error::EXIT_CODES;
+use vinepilot_perception::limits as image;
+use vinepilot_sim::scenario::limits as world;
+
+/// The path policy, as `--help` says it.
+pub const PATHS: &str = "Paths: an output is never an input; existing files are replaced only in vinepilot's own output folder (one it made, marked by .vinepilot-out) or with --force; every output is checked writable before any work.";
+
+fn with(limits: String) -> String {
+    format!("{limits}\n\n{PATHS}\n\n{EXIT_CODES}")
+}
+
+fn images() -> String {
+    format!(
+        "images up to {side}x{side} pixels and {mib} MiB (a cut or corrupt image is refused), models up to {model} MiB, camera files up to {cam} KiB",
+        side = image::MAX_IMAGE_SIDE,
+        mib = image::MAX_IMAGE_BYTES >> 20,
+        model = image::MAX_MODEL_BYTES >> 20,
+        cam = image::MAX_CAMERA_BYTES >> 10,
+    )
+}
+
+/// `vinepilot sim --help`.
+pub fn sim() -> String {
+    with(format!(
+        "Limits (docs/limits.md): scenario files up to {kib} KiB; up to {aisles} aisles of {vines} vines, {objects} placed objects within ±{coord} m, {faults} faults; {time} s of simulated time a trial; {trials} trials; 256 threads.",
+        kib = world::MAX_SCENARIO_BYTES >> 10,
+        aisles = world::MAX_AISLES,
+        vines = world::MAX_VINES_PER_ROW,
+        objects = world::MAX_OBJECTS,
+        coord = world::MAX_COORDINATE_M,
+        faults = world::MAX_FAULTS,
+        time = world::MAX_TIME_S,
+        trials = world::MAX_TRIALS,
+    ))
+}
+
+/// `vinepilot detect`, `segment` and `seg-eval --help`.
+pub fn perception() -> String {
+    with(format!("Limits (docs/limits.md): {}.", images()))
+}
+
+/// `vinepilot replay --help`.
+pub fn replay() -> String {
+    with(format!(
+        "Limits (docs/limits.md): event logs up to {} MiB.",
+        crate::vplog::MAX_LOG_BYTES >> 20
+    ))
+}
+
+/// `vinepilot render-scenes --help`.
+pub fn render_scenes() -> String {
+    with("Limits (docs/limits.md): up to 100000 scenes of 64 to 1280 pixels wide.".into())
+}
+
+/// `vinepilot demo --help`.
+pub fn demo() -> String {
+    with("Limits (docs/limits.md): 1 to 30 vines a side, 1 to 100 frames a vine.".into())
+}
+
+/// The other subcommands.
+pub fn plain() -> String {
+    with(String::new()).trim_start().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_help_states_the_enforced_limits() {
+        let s = sim();
+        for n in [
+            world::MAX_TRIALS.to_string(),
+            world::MAX_VINES_PER_ROW.to_string(),
+            world::MAX_AISLES.to_string(),
+        ] {
+            assert!(s.contains(&n), "{s}");
+        }
+        assert!(perception().contains(&image::MAX_IMAGE_SIDE.to_string()));
+        assert!(replay().contains("256 MiB") && sim().contains("--force"));
+    }
+}

@@ -1,0 +1,148 @@
+//! The limits of what perception reads (`docs/limits.md`), and bounded, strict readers: a
+//! file's size is checked before it is read, an image's dimensions from its header before its
+//! pixels are decoded, and a truncated or corrupt image is an error, never a partial picture.
+
+use std::io::Read;
+use std::path::Path;
+
+/// Largest image (RGB, depth or mask) file read, bytes.
+pub const MAX_IMAGE_BYTES: u64 = 64 << 20;
+/// Widest and tallest image read, pixels.
+pub const MAX_IMAGE_SIDE: u32 = 8192;
+/// Largest model file read, bytes.
+pub const MAX_MODEL_BYTES: u64 = 512 << 20;
+/// Largest camera file read, bytes.
+pub const MAX_CAMERA_BYTES: u64 = 1 << 20;
+/// The range of a camera's focal lengths, pixels.
+pub const FOCAL_PX: (f64, f64) = (1.0, 100_000.0);
+
+/// Reads `path` whole if it is at most `max` bytes; `what` names it in errors.
+pub fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>, String> {
+    let f = std::fs::File::open(path)
+        .map_err(|e| format!("{}: cannot read the {what} ({e})", path.display()))?;
+    let len = f
+        .metadata()
+        .map_err(|e| format!("{}: cannot read the {what} ({e})", path.display()))?
+        .len();
+    if len > max {
+        return Err(format!(
+            "{}: the {what} is {len} bytes; at most {max} are read",
+            path.display()
+        ));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    f.take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("{}: cannot read the {what} ({e})", path.display()))?;
+    if bytes.len() as u64 > max {
+        return Err(format!(
+            "{}: the {what} is over {max} bytes, the most read",
+            path.display()
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Checks image dimensions against [`MAX_IMAGE_SIDE`].
+pub fn check_side(w: u64, h: u64) -> Result<(), String> {
+    let max = u64::from(MAX_IMAGE_SIDE);
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(format!(
+            "the image is {w}x{h} pixels; expected 1 to {max} pixels a side"
+        ));
+    }
+    Ok(())
+}
+
+/// An image's width and height from its header alone (the pixels are not read).
+pub fn image_dimensions(path: &Path, what: &str) -> Result<(u32, u32), String> {
+    let fail = |e: String| format!("{}: cannot read the {what} ({e})", path.display());
+    let len = std::fs::metadata(path)
+        .map_err(|e| fail(e.to_string()))?
+        .len();
+    if len > MAX_IMAGE_BYTES {
+        return Err(fail(format!(
+            "it is {len} bytes; at most {MAX_IMAGE_BYTES} are read"
+        )));
+    }
+    let (w, h) = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| fail(e.to_string()))?
+        .into_dimensions()
+        .map_err(|e| fail(format!("{e}; expected a PNG or JPEG")))?;
+    check_side(w.into(), h.into()).map_err(fail)?;
+    Ok((w, h))
+}
+
+/// Decodes a PNG or JPEG strictly: size-bounded file, dimensions from the header first, and
+/// a JPEG must end with its end-of-image marker (a cut JPEG would otherwise decode with its
+/// missing part grey). `what` names the image in errors.
+pub fn open_image(path: &Path, what: &str) -> Result<image::DynamicImage, String> {
+    let bytes = read_bounded(path, MAX_IMAGE_BYTES, what)?;
+    // One line, whatever the decoder said.
+    let fail = |e: String| {
+        format!(
+            "{}: cannot read the {what} ({})",
+            path.display(),
+            e.split_whitespace().collect::<Vec<_>>().join(" ")
+        )
+    };
+    let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| fail(e.to_string()))?;
+    let format = reader.format();
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| fail(format!("{e}; expected a PNG or JPEG")))?;
+    check_side(w.into(), h.into()).map_err(fail)?;
+    if format == Some(image::ImageFormat::Jpeg) {
+        // The end-of-image marker, possibly followed by padding.
+        let end = bytes
+            .iter()
+            .rposition(|&b| b != 0)
+            .map_or(&bytes[..0], |i| &bytes[..=i]);
+        if !end.ends_with(&[0xFF, 0xD9]) {
+            return Err(fail(
+                "the JPEG is truncated: it has no end-of-image marker".into(),
+            ));
+        }
+    }
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| fail(e.to_string()))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(1 << 30);
+    reader.limits(limits);
+    reader
+        .decode()
+        .map_err(|e| fail(format!("{e}; expected a complete PNG or JPEG")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cut_jpeg_and_an_oversized_header_are_refused() {
+        let dir = std::env::temp_dir().join(format!("vp-limits-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = image::RgbImage::from_pixel(64, 48, image::Rgb([120, 80, 40]));
+        let full = dir.join("full.jpg");
+        img.save(&full).unwrap();
+        assert!(open_image(&full, "RGB image").is_ok());
+        let bytes = std::fs::read(&full).unwrap();
+        let cut = dir.join("cut.jpg");
+        std::fs::write(&cut, &bytes[..bytes.len() - 10]).unwrap();
+        let e = open_image(&cut, "RGB image").unwrap_err();
+        assert!(e.contains("truncated"), "{e}");
+        let png = dir.join("p.png");
+        img.save(&png).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        std::fs::write(&png, &bytes[..bytes.len() - 30]).unwrap();
+        assert!(open_image(&png, "RGB image").is_err(), "a cut PNG");
+        assert!(check_side(20_000, 20_000).unwrap_err().contains("8192"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
