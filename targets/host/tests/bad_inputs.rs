@@ -1,6 +1,6 @@
 //! The regression corpus of bad inputs (issue 14): every subcommand, every class of mistake
 //! (data that would be lost, unbounded work, bad values, corrupt files, late checks, messages).
-//! Each case must exit with code 2 and one `error: …` line of at most 300 characters (plus
+//! Each case must exit with code 2 and one `error: …` line of at most 240 characters (plus
 //! the prefix), and leave every file of the fixture folder as it was: same names, same bytes.
 //! A case that runs past a minute is a hang and fails. `VINEPILOT_SHOW_ERRORS=1` prints every
 //! case's message.
@@ -93,6 +93,26 @@ fn png_header(w: u32, h: u32, depth: u8, colour: u8) -> Vec<u8> {
     v.extend(0u32.to_be_bytes());
     v.extend(b"IDAT");
     v.extend(crc32(b"IDAT").to_be_bytes());
+    v
+}
+
+/// `data` as a zlib stream of stored (uncompressed) deflate blocks.
+fn deflate_stored(data: &[u8]) -> Vec<u8> {
+    let mut v = vec![0x78, 0x01];
+    let chunks: Vec<&[u8]> = data.chunks(65_535).collect();
+    for (i, c) in chunks.iter().enumerate() {
+        v.push(u8::from(i + 1 == chunks.len()));
+        let n = c.len() as u16;
+        v.extend(n.to_le_bytes());
+        v.extend((!n).to_le_bytes());
+        v.extend(*c);
+    }
+    let (mut a, mut b) = (1u32, 0u32);
+    for &x in data {
+        a = (a + u32::from(x)) % 65_521;
+        b = (b + a) % 65_521;
+    }
+    v.extend(((b << 16) | a).to_be_bytes());
     v
 }
 
@@ -269,6 +289,40 @@ fn fixtures(f: &Path) {
             .collect::<Vec<_>>(),
     )
     .unwrap();
+    // A folder with the names `sim` writes but no mark; a marked one holding a link out.
+    std::fs::create_dir_all(f.join("prev")).unwrap();
+    std::fs::write(f.join("prev/report.json"), b"{\"user\": 1}").unwrap();
+    std::fs::write(f.join("prev/map.svg"), b"<svg/>").unwrap();
+    std::fs::create_dir_all(f.join("own")).unwrap();
+    std::fs::write(f.join("own/.vinepilot-out"), b"").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(f.join("rgb.png"), f.join("own/report.json")).unwrap();
+    // Parser bombs: deep nesting, alias expansion, a PNG whose data is cut.
+    std::fs::write(f.join("deep.yaml"), format!("K: {}", "[".repeat(60_000))).unwrap();
+    let mut lol = String::from(
+        "a: &a [\"lol\", \"lol\", \"lol\", \"lol\", \"lol\", \"lol\", \"lol\", \"lol\", \"lol\"]\n",
+    );
+    for (p, c) in "abcdefgh".chars().zip("bcdefghi".chars()) {
+        lol += &format!("{c}: &{c} [{}]\n", vec![format!("*{p}"); 9].join(", "));
+    }
+    lol += "K: *i\nwidth: 64\nheight: 48\n";
+    std::fs::write(f.join("lol.yaml"), lol).unwrap();
+    std::fs::write(
+        f.join("deep.toml"),
+        format!("{HEAD}[world]\nobjects = {}\n", "[".repeat(500_000)),
+    )
+    .unwrap();
+    let mut bomb = png_header(4096, 4096, 16, 6);
+    bomb.truncate(bomb.len() - 12);
+    let row: Vec<u8> = std::iter::once(0u8)
+        .chain([0x12u8, 0x34].repeat(4 * 4096))
+        .collect();
+    let mut idat = b"IDAT".to_vec();
+    idat.extend(deflate_stored(&row.repeat(64)));
+    bomb.extend(((idat.len() - 4) as u32).to_be_bytes());
+    bomb.extend(&idat);
+    bomb.extend(crc32(&idat).to_be_bytes());
+    std::fs::write(f.join("bomb.png"), bomb).unwrap();
     // A folder of a user's that is not vinepilot's output folder.
     std::fs::create_dir_all(f.join("mine")).unwrap();
     std::fs::write(f.join("mine/report.json"), b"{\"mine\": true}").unwrap();
@@ -277,473 +331,23 @@ fn fixtures(f: &Path) {
     std::fs::write(f.join("mine/scene-00000.jpg"), b"my own picture").unwrap();
 }
 
-/// The scenario-file cases: (name, TOML after the common head).
-const SCENARIOS: &[(&str, &str)] = &[
-    ("vines 1e9", "[world]\nvines_per_row = 1000000000\n"),
-    ("vines 0", "[world]\nvines_per_row = 0\n"),
-    ("vines -1", "[world]\nvines_per_row = -1\n"),
-    ("vines past u32", "[world]\nvines_per_row = 4294967936\n"),
-    ("vines float", "[world]\nvines_per_row = 2.5\n"),
-    ("aisles 0", "[world]\naisles = 0\n"),
-    ("aisles 1e3", "[world]\naisles = 1000\n"),
-    ("spacing 0", "[world]\nspacing_m = 0\n"),
-    ("spacing -0.8", "[world]\nspacing_m = -0.8\n"),
-    ("spacing nan", "[world]\nspacing_m = nan\n"),
-    ("spacing inf", "[world]\nspacing_m = inf\n"),
-    ("spacing 1e308", "[world]\nspacing_m = 1e308\n"),
-    ("spacing text", "[world]\nspacing_m = \"wide\"\n"),
-    ("row spacing 1e-6", "[world]\nrow_spacing_m = 1e-6\n"),
-    ("row spacing 100", "[world]\nrow_spacing_m = 100.0\n"),
-    ("jitter -1", "[world]\njitter_m = -1.0\n"),
-    ("jitter past half spacing", "[world]\njitter_m = 0.45\n"),
-    ("missing 1.5", "[world]\nmissing = 1.5\n"),
-    ("missing nan", "[world]\nmissing = nan\n"),
-    ("posts -1", "[world]\nposts_every = -1\n"),
-    ("posts 1e6", "[world]\nposts_every = 1000000\n"),
-    ("bend 1.5", "[world]\nbend_rad = 1.5\n"),
-    (
-        "object x nan",
-        "[world]\nobjects = [{ x_m = nan, y_m = 1.0, kind = \"vine\" }]\n",
-    ),
-    (
-        "object y inf",
-        "[world]\nobjects = [{ x_m = 1.0, y_m = inf, kind = \"vine\" }]\n",
-    ),
-    (
-        "object y 1e308",
-        "[world]\nobjects = [{ x_m = 1.0, y_m = 1e308, kind = \"vine\" }]\n",
-    ),
-    (
-        "object kind",
-        "[world]\nobjects = [{ x_m = 1.0, y_m = 1.0, kind = \"tree\" }]\n",
-    ),
-    (
-        "object missing y",
-        "[world]\nobjects = [{ x_m = 1.0, kind = \"vine\" }]\n",
-    ),
-    ("world kind", "[world]\nkind = \"post-office\"\n"),
-    (
-        "render width past u32",
-        "[camera]\nrender_width_px = 4294967936\n",
-    ),
-    ("render width 10", "[camera]\nrender_width_px = 10\n"),
-    ("range 0", "[camera]\nrange_m = 0\n"),
-    ("range 1e9", "[camera]\nrange_m = 1e9\n"),
-    ("frame hz 0", "[camera]\nframe_hz = 0\n"),
-    ("frame hz 1e4", "[camera]\nframe_hz = 10000\n"),
-    ("depth noise -1", "[camera]\ndepth_noise_m = -1\n"),
-    ("hole fraction 2", "[camera]\nhole_fraction = 2\n"),
-    (
-        "false positives 1e9",
-        "[camera]\nfalse_positives_per_frame = 1e9\n",
-    ),
-    ("fog -1", "[camera]\nfog_visibility_m = -1\n"),
-    ("detector", "[camera]\ndetector = \"magic\"\n"),
-    ("task 0", "[task]\nduration_s = 0\n"),
-    ("task 1e9", "[task]\nduration_s = 1e9\n"),
-    ("task nan", "[task]\nduration_s = nan\n"),
-    ("fault at -1", "[[faults]]\nkind = \"estop\"\nat_s = -1\n"),
-    ("fault at 1e9", "[[faults]]\nkind = \"estop\"\nat_s = 1e9\n"),
-    ("fault kind", "[[faults]]\nkind = \"meteor\"\nat_s = 1\n"),
-    (
-        "fault count 0",
-        "[[faults]]\nkind = \"goal-failure\"\nat_s = 1\ncount = 0\n",
-    ),
-    (
-        "fault count 1e6",
-        "[[faults]]\nkind = \"goal-failure\"\nat_s = 1\ncount = 1000000\n",
-    ),
-    (
-        "fault jump 1e9",
-        "[[faults]]\nkind = \"odometry-jump\"\nat_s = 1\njump_m = 1e9\n",
-    ),
-    (
-        "fault slip nan",
-        "[[faults]]\nkind = \"slip\"\nat_s = 1\ndx_m = nan\n",
-    ),
-    (
-        "fault turn 10",
-        "[[faults]]\nkind = \"slip\"\nat_s = 1\ndyaw_rad = 10\n",
-    ),
-    (
-        "fault duration -1",
-        "[[faults]]\nkind = \"camera-loss\"\nat_s = 1\nduration_s = -1\n",
-    ),
-    ("sensor drop 2", "[sensor_faults.camera]\ndrop = 2\n"),
-    (
-        "sensor delay 1e9",
-        "[sensor_faults.camera]\ndelay_s = 1e9\n",
-    ),
-    (
-        "sensor pose delay",
-        "[sensor_faults.odometry]\ndelay = 0.1\n",
-    ),
-    ("drift -1", "[odometry]\nheading_drift_rad_per_m = -1\n"),
-    ("scale drift 5", "[odometry]\nscale_drift = 5\n"),
-    ("trials 0", "trials = 0\n"),
-    ("trials 1e6", "trials = 1000000\n"),
-    ("max time 0", "max_time_s = 0\n"),
-    ("max time 1e9", "max_time_s = 1e9\n"),
-    ("max time inf", "max_time_s = inf\n"),
-    ("unknown key", "[world]\nvines = 3\n"),
-    (
-        "duplicate key",
-        "[world]\nspacing_m = 0.8\nspacing_m = 0.9\n",
-    ),
-    ("unknown section", "[weather]\nrain = true\n"),
-];
-
-/// The command-line cases: (name, arguments; `{F}` is the fixture folder, `{O}` a fresh
-/// output folder outside it).
-const CASES: &[(&str, &str)] = &[
-    // Data that would be lost.
-    (
-        "replay out = compare",
-        "replay {F}/run.vplog --out {F}/run.cmds --compare {F}/run.cmds",
-    ),
-    (
-        "replay out = log",
-        "replay {F}/run.vplog --out {F}/run.vplog",
-    ),
-    (
-        "replay out = log by another path",
-        "replay {F}/run.vplog --out {F}/data/../run.vplog",
-    ),
-    (
-        "replay out = log by hard link",
-        "replay {F}/run.vplog --out {F}/link.vplog",
-    ),
-    (
-        "replay out exists",
-        "replay {F}/run.vplog --out {F}/run.cmds",
-    ),
-    (
-        "sim record = scenario",
-        "sim --scenario {F}/scene.toml --record {F}/scene.toml --out {O}",
-    ),
-    (
-        "sim record exists",
-        "sim --scenario {F}/scene.toml --record {F}/rgb.png --out {O}",
-    ),
-    (
-        "sim record = report",
-        "sim --scenario {F}/scene.toml --record {O}/report.json --out {O}",
-    ),
-    (
-        "sim out = user's folder",
-        "sim --scenario {F}/scene.toml --out {F}/mine",
-    ),
-    (
-        "segment onto a dataset's masks",
-        "segment {F}/data/a.jpg --out {F}/data",
-    ),
-    (
-        "segment two images one mask",
-        "segment {F}/a.jpg {F}/a.png --out {O}",
-    ),
-    (
-        "detect out = user's folder",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --colour --out {F}/mine",
-    ),
-    (
-        "render-scenes into user's folder",
-        "render-scenes --out {F}/mine --count 1",
-    ),
-    // Output paths that cannot be used.
-    (
-        "sim out is a file",
-        "sim --scenario {F}/scene.toml --out {F}/rgb.png",
-    ),
-    (
-        "sim out under a file",
-        "sim --scenario {F}/scene.toml --out {F}/rgb.png/sub",
-    ),
-    (
-        "sim out unwritable",
-        "sim --scenario {F}/scene.toml --out /proc/vinepilot-out",
-    ),
-    (
-        "sim record in missing folder",
-        "sim --scenario {F}/scene.toml --record {F}/nope/x.vplog --out {O}",
-    ),
-    (
-        "sim record is a folder",
-        "sim --scenario {F}/scene.toml --record {F}/data --out {O}",
-    ),
-    (
-        "sim record unwritable",
-        "sim --scenario {F}/scene.toml --record /proc/x.vplog --out {O}",
-    ),
-    (
-        "detect out is a file",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --colour --out {F}/rgb.png",
-    ),
-    (
-        "segment out is a file",
-        "segment {F}/a.jpg --out {F}/rgb.png",
-    ),
-    (
-        "replay out in missing folder",
-        "replay {F}/run.vplog --out {F}/nope/x.cmds",
-    ),
-    (
-        "replay out is a folder",
-        "replay {F}/run.vplog --out {F}/data",
-    ),
-    (
-        "render-scenes out is a file",
-        "render-scenes --out {F}/rgb.png --count 1",
-    ),
-    // Unbounded work.
-    ("sim threads 1e5", "sim --threads 100000 --out {O}"),
-    ("sim trials 1e5", "sim --trials 100001 --out {O}"),
-    ("demo frames 4e9", "demo --frames 4000000000"),
-    (
-        "render-scenes count 1e7",
-        "render-scenes --out {O} --count 10000000",
-    ),
-    ("sim scenario 2 MB", "sim --scenario {F}/big.toml --out {O}"),
-    (
-        "detect huge npy header",
-        "detect --rgb {F}/rgb.png --depth {F}/huge.npy --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect huge png header",
-        "detect --rgb {F}/huge.png --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect huge depth png header",
-        "detect --rgb {F}/rgb.png --depth {F}/huge16.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect huge model",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --model {F}/huge.onnx --out {O}",
-    ),
-    (
-        "detect huge camera file",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-huge.yaml --colour --out {O}",
-    ),
-    ("replay huge log", "replay {F}/huge.vplog --out {O}/x.cmds"),
-    ("segment huge png", "segment {F}/huge.png --out {O}"),
-    // Bad values on the command line.
-    ("sim trials 0", "sim --trials 0 --out {O}"),
-    ("sim trials text", "sim --trials many --out {O}"),
-    ("sim seed -1", "sim --seed -1 --out {O}"),
-    ("sim method", "sim --method magic --out {O}"),
-    (
-        "sim unknown scenario",
-        "sim --scenario no-such-scenario --out {O}",
-    ),
-    (
-        "sim compare and record",
-        "sim --compare --record {O}/x.vplog --out {O}",
-    ),
-    ("demo frames 0", "demo --frames 0"),
-    ("demo vines 0", "demo --vines 0"),
-    ("demo vines 31", "demo --vines 31"),
-    ("demo spacing 0", "demo --spacing-m 0"),
-    ("demo spacing nan", "demo --spacing-m nan"),
-    ("demo aisle inf", "demo --aisle-m inf"),
-    ("demo noise -1", "demo --noise-m=-1"),
-    ("render-scenes count 0", "render-scenes --out {O} --count 0"),
-    (
-        "render-scenes width 10",
-        "render-scenes --out {O} --width 10",
-    ),
-    (
-        "render-scenes fog 2",
-        "render-scenes --out {O} --fog-share 2",
-    ),
-    (
-        "detect yolo conf 2",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --yolo {Y} --yolo-conf 2 --out {O}",
-    ),
-    (
-        "detect yolo classes 99999",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --yolo {Y} --yolo-classes 99999 --out {O}",
-    ),
-    (
-        "detect depth scale 0",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --colour --depth-scale 0 --out {O}",
-    ),
-    (
-        "detect depth scale nan",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --colour --depth-scale nan --out {O}",
-    ),
-    (
-        "detect colour and model",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --colour --model {F}/garbage.onnx --out {O}",
-    ),
-    ("scenarios show unknown", "scenarios show nope"),
-    ("unknown subcommand", "fly"),
-    ("no subcommand", ""),
-    // Camera files.
-    (
-        "camera NaN in K",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-nan.yaml --colour --out {O}",
-    ),
-    (
-        "camera fx 1e-300",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-tiny-f.json --colour --out {O}",
-    ),
-    (
-        "camera fx negative",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-neg-f.json --colour --out {O}",
-    ),
-    (
-        "camera width past u32",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-wide.json --colour --out {O}",
-    ),
-    (
-        "camera width 0",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-zero.json --colour --out {O}",
-    ),
-    (
-        "camera 8 numbers",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-8.json --colour --out {O}",
-    ),
-    (
-        "camera cx outside",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-cx.json --colour --out {O}",
-    ),
-    (
-        "camera width text",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-str.json --colour --out {O}",
-    ),
-    (
-        "camera no K",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-nok.json --colour --out {O}",
-    ),
-    (
-        "camera not parsable",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-bad.json --colour --out {O}",
-    ),
-    (
-        "camera missing",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/nope.json --colour --out {O}",
-    ),
-    (
-        "camera other size",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/cam-big-size.json --colour --out {O}",
-    ),
-    (
-        "camera empty",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/empty.bin --colour --out {O}",
-    ),
-    // Corrupt and wrong files.
-    (
-        "detect cut jpeg",
-        "detect --rgb {F}/cut.jpg --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect jpeg cut at 90 %",
-        "detect --rgb {F}/cut90.jpg --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "segment jpeg cut at 90 %",
-        "segment {F}/cut90.jpg --out {O}",
-    ),
-    (
-        "detect cut png",
-        "detect --rgb {F}/cut.png --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect not an image",
-        "detect --rgb {F}/not-an-image.jpg --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect rgb missing",
-        "detect --rgb {F}/nope.png --depth {F}/depth.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect 8-bit depth",
-        "detect --rgb {F}/rgb.png --depth {F}/depth8.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect depth other size",
-        "detect --rgb {F}/rgb.png --depth {F}/depth-small.png --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect npy f8",
-        "detect --rgb {F}/rgb.png --depth {F}/f8.npy --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect npy short",
-        "detect --rgb {F}/rgb.png --depth {F}/short.npy --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect npy 3-D",
-        "detect --rgb {F}/rgb.png --depth {F}/three.npy --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect npy empty",
-        "detect --rgb {F}/rgb.png --depth {F}/empty.bin --camera {F}/camera.json --colour --out {O}",
-    ),
-    (
-        "detect garbage model",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --model {F}/garbage.onnx --out {O}",
-    ),
-    (
-        "detect garbage yolo",
-        "detect --rgb {F}/rgb.png --depth {F}/depth.png --camera {F}/camera.json --yolo {F}/garbage.onnx --out {O}",
-    ),
-    ("segment cut jpeg", "segment {F}/cut.jpg --out {O}"),
-    (
-        "segment not an image",
-        "segment {F}/not-an-image.jpg --out {O}",
-    ),
-    ("segment missing", "segment {F}/nope.jpg --out {O}"),
-    (
-        "segment garbage model",
-        "segment {F}/a.jpg --model {F}/garbage.onnx --out {O}",
-    ),
-    ("seg-eval missing", "seg-eval --dataset {F}/nope"),
-    ("seg-eval a file", "seg-eval --dataset {F}/rgb.png"),
-    ("seg-eval no pairs", "seg-eval --dataset {F}/mine"),
-    (
-        "seg-eval missing model",
-        "seg-eval --dataset {F}/data --model {F}/nope.onnx",
-    ),
-    ("replay cut log", "replay {F}/cut.vplog --out {O}/x.cmds"),
-    (
-        "replay flipped log",
-        "replay {F}/flipped.vplog --out {O}/x.cmds",
-    ),
-    (
-        "replay random log",
-        "replay {F}/random.vplog --out {O}/x.cmds",
-    ),
-    ("replay empty log", "replay {F}/empty.bin --out {O}/x.cmds"),
-    ("replay log is a folder", "replay {F}/data --out {O}/x.cmds"),
-    (
-        "replay missing log",
-        "replay {F}/nope.vplog --out {O}/x.cmds",
-    ),
-    (
-        "replay compare missing",
-        "replay {F}/run.vplog --out {O}/x.cmds --compare {F}/nope.cmds",
-    ),
-    (
-        "sim scenario binary",
-        "sim --scenario {F}/binary.toml --out {O}",
-    ),
-    (
-        "sim scenario folder",
-        "sim --scenario {F}/folder.toml --out {O}",
-    ),
-    (
-        "sim scenario 10 MB key",
-        "sim --scenario {F}/longkey.toml --out {O}",
-    ),
-    (
-        "sim scenario empty",
-        "sim --scenario {F}/empty.bin --out {O}",
-    ),
-    (
-        "sim scenario 500 kB key",
-        "sim --scenario {F}/key500k.toml --out {O}",
-    ),
-];
+/// A table of `NAME | VALUE` lines (`#` starts a comment; `\\n` in a value is a new line).
+fn table(file: &str) -> Vec<(String, String)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/bad-inputs")
+        .join(file);
+    std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let (n, v) = l
+                .split_once('|')
+                .unwrap_or_else(|| panic!("not `NAME | VALUE`: {l}"));
+            (n.trim().to_string(), v.trim().replace("\\n", "\n"))
+        })
+        .collect()
+}
 
 #[test]
 fn every_bad_input_is_refused_with_exit_2_in_one_line_and_no_file_changes() {
@@ -753,7 +357,8 @@ fn every_bad_input_is_refused_with_exit_2_in_one_line_and_no_file_changes() {
     }
     let f = root.join("fixtures");
     fixtures(&f);
-    for (name, text) in SCENARIOS {
+    let scenarios = table("scenarios.txt");
+    for (name, text) in &scenarios {
         std::fs::write(
             f.join(format!("sc-{}.toml", name.replace(' ', "-"))),
             format!("{HEAD}{text}"),
@@ -762,14 +367,14 @@ fn every_bad_input_is_refused_with_exit_2_in_one_line_and_no_file_changes() {
     }
     let yolo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/yolo/tiny-yoloseg.onnx");
     let mut cases: Vec<(String, Vec<String>)> = Vec::new();
-    for (name, _) in SCENARIOS {
+    for (name, _) in &scenarios {
         let p = f.join(format!("sc-{}.toml", name.replace(' ', "-")));
         cases.push((
             format!("scenario: {name}"),
             vec!["sim".into(), "--scenario".into(), p.display().to_string()],
         ));
     }
-    for (i, (name, args)) in CASES.iter().enumerate() {
+    for (i, (name, args)) in table("commands.txt").iter().enumerate() {
         // An empty folder: each case's own, outside the fixtures.
         let o = root.join(format!("out-{i}"));
         std::fs::create_dir_all(&o).unwrap();
@@ -808,7 +413,7 @@ fn every_bad_input_is_refused_with_exit_2_in_one_line_and_no_file_changes() {
         if line.lines().count() != 1 || !line.starts_with("error: ") || line.contains("panicked") {
             failures.push(format!("{name}: not one `error:` line: {line:?}"));
         }
-        if line.chars().count() > 320 {
+        if line.chars().count() > 7 + 240 {
             failures.push(format!("{name}: {} characters", line.chars().count()));
         }
         let after = snapshot(&f);

@@ -61,7 +61,7 @@ fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
     }
     let missing = vinepilot(&["sim", "--scenario", "no-such-scenario"]);
     assert_eq!(missing.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&missing.stderr).contains("built-in scenarios are"));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("`vinepilot scenarios` lists them"));
     let show = vinepilot(&["scenarios", "show", "nope"]);
     assert_eq!(show.status.code(), Some(2));
 }

@@ -124,7 +124,9 @@ proptest! {
             "1".as_ref(), "--no-timing".as_ref(), "--out".as_ref(), out.as_os_str(),
         ]);
         let err = String::from_utf8_lossy(&o.stderr);
-        let parsed = vinepilot::scenario::Scenario::parse(&text, &file.display().to_string());
+        let parsed = vinepilot::scenario::Scenario::parse(&text, &file.display().to_string())
+            .map_err(|e| e.message)
+            .and_then(|s| s.check_work(1).map(|()| s));
         eprintln!("scenario {}: {}", if parsed.is_ok() { "runs" } else { "refused" }, err.trim_end());
         match parsed {
             Ok(_) => {
@@ -134,7 +136,7 @@ proptest! {
             Err(e) => {
                 prop_assert_eq!(o.status.code(), Some(2), "{}\n{}", text, err);
                 prop_assert_eq!(err.trim_end().lines().count(), 1);
-                prop_assert!(err.contains(&e.message), "{} vs {}", err, e.message);
+                prop_assert!(err.contains(&e), "{} vs {}", err, e);
             }
         }
     }

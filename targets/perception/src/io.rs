@@ -241,6 +241,13 @@ pub fn read_camera(spec: &str) -> Result<Intrinsics, String> {
         })?;
     let text = String::from_utf8(bytes)
         .map_err(|_| format!("{spec}: the camera file is not UTF-8 text; expected YAML or JSON"))?;
+    let depth = limits::nesting_depth(&text);
+    if depth > limits::MAX_CAMERA_NESTING {
+        return Err(format!(
+            "{spec}: lists and maps nest {depth} deep; a camera file nests at most {} (expected a CameraInfo-style YAML/JSON file)",
+            limits::MAX_CAMERA_NESTING
+        ));
+    }
     let v: serde_json::Value = serde_json::from_str(&text)
         .or_else(|_| serde_yaml_ng::from_str::<serde_json::Value>(&text))
         .map_err(|e| format!("{spec}: not JSON or YAML ({e})"))?;

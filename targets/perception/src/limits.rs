@@ -7,12 +7,45 @@ use std::path::Path;
 
 /// Largest image (RGB, depth or mask) file read, bytes.
 pub const MAX_IMAGE_BYTES: u64 = 64 << 20;
-/// Widest and tallest image read, pixels.
-pub const MAX_IMAGE_SIDE: u32 = 8192;
+/// Widest and tallest image read, pixels (4K cameras are 3840 wide; a bigger limit would let
+/// a corrupt image allocate past 200 MB before it is refused).
+pub const MAX_IMAGE_SIDE: u32 = 4096;
 /// Largest model file read, bytes.
 pub const MAX_MODEL_BYTES: u64 = 512 << 20;
-/// Largest camera file read, bytes.
-pub const MAX_CAMERA_BYTES: u64 = 1 << 20;
+/// Largest camera file read, bytes (a CameraInfo file is a few hundred bytes).
+pub const MAX_CAMERA_BYTES: u64 = 64 << 10;
+/// Deepest nesting of lists and maps in a camera file (its own is two deep).
+pub const MAX_CAMERA_NESTING: usize = 16;
+
+/// How deeply `[`/`{` nest in `text`, outside quoted strings (a YAML parser takes quadratic
+/// time on deep flow nesting, so it is refused before parsing).
+pub fn nesting_depth(text: &str) -> usize {
+    let (mut depth, mut max, mut quote) = (0usize, 0usize, None::<char>);
+    let mut escaped = false;
+    for c in text.chars() {
+        match quote {
+            Some(q) => {
+                if escaped {
+                    escaped = false;
+                } else if c == '\\' && q == '"' {
+                    escaped = true;
+                } else if c == q {
+                    quote = None;
+                }
+            }
+            None => match c {
+                '"' | '\'' => quote = Some(c),
+                '[' | '{' => {
+                    depth += 1;
+                    max = max.max(depth);
+                }
+                ']' | '}' => depth = depth.saturating_sub(1),
+                _ => {}
+            },
+        }
+    }
+    max
+}
 /// The range of a camera's focal lengths, pixels.
 pub const FOCAL_PX: (f64, f64) = (1.0, 100_000.0);
 
@@ -76,9 +109,9 @@ pub fn image_dimensions(path: &Path, what: &str) -> Result<(u32, u32), String> {
 
 /// Decodes a PNG or JPEG strictly: size-bounded file, dimensions from the header first, and
 /// a JPEG must end with its end-of-image marker (a cut JPEG would otherwise decode with its
-/// missing part grey). `what` names the image in errors.
+/// missing part grey). The file is streamed, not held: the decode buffer (at most 4096² × 8
+/// bytes, 134 MB) is the peak. `what` names the image in errors.
 pub fn open_image(path: &Path, what: &str) -> Result<image::DynamicImage, String> {
-    let bytes = read_bounded(path, MAX_IMAGE_BYTES, what)?;
     // One line, whatever the decoder said.
     let fail = |e: String| {
         format!(
@@ -87,37 +120,45 @@ pub fn open_image(path: &Path, what: &str) -> Result<image::DynamicImage, String
             e.split_whitespace().collect::<Vec<_>>().join(" ")
         )
     };
-    let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
-        .with_guessed_format()
-        .map_err(|e| fail(e.to_string()))?;
-    let format = reader.format();
-    let (w, h) = reader
-        .into_dimensions()
-        .map_err(|e| fail(format!("{e}; expected a PNG or JPEG")))?;
-    check_side(w.into(), h.into()).map_err(fail)?;
-    if format == Some(image::ImageFormat::Jpeg) {
-        // The end-of-image marker, possibly followed by padding.
-        let end = bytes
-            .iter()
-            .rposition(|&b| b != 0)
-            .map_or(&bytes[..0], |i| &bytes[..=i]);
-        if !end.ends_with(&[0xFF, 0xD9]) {
-            return Err(fail(
-                "the JPEG is truncated: it has no end-of-image marker".into(),
-            ));
-        }
+    let (w, h) = image_dimensions(path, what)?;
+    let open = || {
+        image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| fail(e.to_string()))
+    };
+    if open()?.format() == Some(image::ImageFormat::Jpeg) && !ends_with_eoi(path) {
+        return Err(fail(
+            "the JPEG is truncated: it has no end-of-image marker".into(),
+        ));
     }
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
-        .with_guessed_format()
-        .map_err(|e| fail(e.to_string()))?;
+    let mut reader = open()?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    limits.max_alloc = Some(1 << 30);
+    limits.max_alloc = Some(160 << 20);
     reader.limits(limits);
-    reader
+    let img = reader
         .decode()
-        .map_err(|e| fail(format!("{e}; expected a complete PNG or JPEG")))
+        .map_err(|e| fail(format!("{e}; expected a complete PNG or JPEG")))?;
+    debug_assert_eq!((img.width(), img.height()), (w, h));
+    Ok(img)
+}
+
+/// True if the file's last non-zero bytes are a JPEG end-of-image marker (`FF D9`).
+fn ends_with_eoi(path: &Path) -> bool {
+    use std::io::{Seek, SeekFrom};
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let len = f.metadata().map_or(0, |m| m.len());
+    let mut tail = Vec::new();
+    if f.seek(SeekFrom::Start(len.saturating_sub(4096))).is_err()
+        || f.read_to_end(&mut tail).is_err()
+    {
+        return false;
+    }
+    let end = tail.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
+    tail[..end].ends_with(&[0xFF, 0xD9])
 }
 
 #[cfg(test)]
@@ -142,7 +183,9 @@ mod tests {
         let bytes = std::fs::read(&png).unwrap();
         std::fs::write(&png, &bytes[..bytes.len() - 30]).unwrap();
         assert!(open_image(&png, "RGB image").is_err(), "a cut PNG");
-        assert!(check_side(20_000, 20_000).unwrap_err().contains("8192"));
+        assert!(check_side(20_000, 20_000).unwrap_err().contains("4096"));
+        assert_eq!(nesting_depth("K: [1, 2, {a: \"[[[\"}]"), 2);
+        assert_eq!(nesting_depth(&"[".repeat(1000)), 1000);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -242,6 +242,16 @@ pub(crate) fn score(
     }
     out.false_waypoints = goal_of.values().filter(|g| g.vine.is_none()).count() as u32;
     out.goals = goal_of.values().cloned().collect();
+    // The vine each trunk skipped without ever being a goal stands for (the first such trunk,
+    // by id, names the vine's reason): once per trunk, not once per vine and trunk.
+    let mut passed: BTreeMap<usize, SkipReason> = BTreeMap::new();
+    for (id, why) in skipped.iter().filter(|(id, _)| !goal_of.contains_key(id)) {
+        if let Some(&(x, y, _)) = seen.get(id)
+            && let Some(v) = nearest_target(truth, (x, y), gate)
+        {
+            passed.entry(v).or_insert(*why);
+        }
+    }
     for (vi, vine) in truth.targets() {
         let ideal = truth.ideal_goal(vine, offset_d);
         let mut res = VineResult {
@@ -277,14 +287,7 @@ pub(crate) fn score(
         }
         // A trunk skipped without ever being a goal (a vine passed) still names its vine.
         if res.skip.is_none() {
-            res.skip = skipped
-                .iter()
-                .filter(|(id, _)| !goal_of.contains_key(id))
-                .find(|(id, _)| {
-                    seen.get(id)
-                        .is_some_and(|&(x, y, _)| nearest_target(truth, (x, y), gate) == Some(vi))
-                })
-                .map(|(_, why)| *why);
+            res.skip = passed.get(&vi).copied();
         }
         if res.visited {
             res.skip = None;

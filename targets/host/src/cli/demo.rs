@@ -1,7 +1,7 @@
 //! `vinepilot demo`: a fixed row of noisy observations through the core, and what it finds.
 
 use super::error::{CliError, runtime};
-use super::values::{Method, non_negative_metres, positive_metres};
+use super::values::{Method, metres_in};
 
 /// The flags of `vinepilot demo`.
 #[derive(clap::Args, Debug)]
@@ -13,17 +13,17 @@ pub struct DemoArgs {
     /// Vines on each side of the aisle (1–30).
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=30))]
     vines: u32,
-    /// Distance between vines along the row, metres.
-    #[arg(long, default_value_t = 0.8, value_parser = positive_metres)]
+    /// Distance between vines along the row, 0.1–10 metres.
+    #[arg(long, default_value_t = 0.8, value_parser = |s: &str| metres_in(s, 0.1, 10.0))]
     spacing_m: f32,
-    /// Width of the aisle between the two sides of the row, metres.
-    #[arg(long, default_value_t = 2.5, value_parser = positive_metres)]
+    /// Width of the aisle between the two sides of the row, 0.5–20 metres.
+    #[arg(long, default_value_t = 2.5, value_parser = |s: &str| metres_in(s, 0.5, 20.0))]
     aisle_m: f32,
     /// Frames each vine is seen in, 1–100 (the core confirms a trunk after more than 2).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
     frames: u32,
-    /// Observation noise, metres (uniform ±).
-    #[arg(long, default_value_t = 0.02, value_parser = non_negative_metres)]
+    /// Observation noise, 0–1 metres (uniform ±).
+    #[arg(long, default_value_t = 0.02, value_parser = |s: &str| metres_in(s, 0.0, 1.0))]
     noise_m: f32,
     /// Seed of the observation noise.
     #[arg(long, default_value_t = 1)]

@@ -40,7 +40,7 @@ impl std::fmt::Display for CliError {
 impl std::error::Error for CliError {}
 
 /// Most characters of an error line (a longer one is cut in the middle).
-pub const MAX_MESSAGE_CHARS: usize = 300;
+pub const MAX_MESSAGE_CHARS: usize = 240;
 
 /// `m` as one line: its lines joined with "; ", every word over 120 characters (not a path,
 /// but a quoted key or value) cut to its first 40 and last 10 (a quoted key or value may be megabytes long), and the whole at most
@@ -70,8 +70,8 @@ pub fn one_line(m: &str) -> String {
     if n <= MAX_MESSAGE_CHARS {
         return line;
     }
-    let head: String = line.chars().take(MAX_MESSAGE_CHARS - 60).collect();
-    let tail: String = line.chars().skip(n - 50).collect();
+    let head: String = line.chars().take(MAX_MESSAGE_CHARS - 50).collect();
+    let tail: String = line.chars().skip(n - 47).collect();
     format!("{head} … {tail}")
 }
 

@@ -7,7 +7,7 @@ use vinepilot_perception::limits as image;
 use vinepilot_sim::scenario::limits as world;
 
 /// The path policy, as `--help` says it.
-pub const PATHS: &str = "Paths: an output is never an input; existing files are replaced only in vinepilot's own output folder (one it made, marked by .vinepilot-out) or with --force; every output is checked writable before any work.";
+pub const PATHS: &str = "Paths: an output is never an input; existing files are replaced only in vinepilot's own output folder (one it made, or an empty one, marked by .vinepilot-out) or with --force; every output is checked writable before any work.";
 
 fn with(limits: String) -> String {
     format!("{limits}\n\n{PATHS}\n\n{EXIT_CODES}")
@@ -26,7 +26,7 @@ fn images() -> String {
 /// `vinepilot sim --help`.
 pub fn sim() -> String {
     with(format!(
-        "Limits (docs/limits.md): scenario files up to {kib} KiB; up to {aisles} aisles of {vines} vines, {objects} placed objects within ±{coord} m, {faults} faults; {time} s of simulated time a trial; {trials} trials; 256 threads.",
+        "Limits (docs/limits.md): scenario files up to {kib} KiB; up to {aisles} aisles of {vines} vines, {objects} placed objects within ±{coord} m, {faults} faults; {time} s of simulated time a trial; {trials} trials; a run's planned work at most {of:e} object-frames (oracle) or {pf:e} pixel-frames (render); 256 threads.",
         kib = world::MAX_SCENARIO_BYTES >> 10,
         aisles = world::MAX_AISLES,
         vines = world::MAX_VINES_PER_ROW,
@@ -35,6 +35,8 @@ pub fn sim() -> String {
         faults = world::MAX_FAULTS,
         time = world::MAX_TIME_S,
         trials = world::MAX_TRIALS,
+        of = world::MAX_OBJECT_FRAMES,
+        pf = world::MAX_PIXEL_FRAMES,
     ))
 }
 

@@ -6,9 +6,10 @@
 //!   hard link is the same file. An output that is an input is refused.
 //! - Two outputs of one run that would land on the same path are refused.
 //! - An existing file is not overwritten unless `--force` is given. The exception is the
-//!   command's own output folder from an earlier run: a folder that holds the marker file
-//!   [`MARKER`], or nothing but files of the names the command writes. Its files of those
-//!   names are replaced; nothing else in it is touched.
+//!   command's own output folder: one that does not exist yet or is empty (vinepilot creates
+//!   it and writes the marker file [`MARKER`] into it), or that holds the marker from an
+//!   earlier run. Its files of the names the command writes are replaced; nothing else in it
+//!   is touched. A symbolic link there is not written through without `--force`.
 //! - Every output is checked writable up front: output folders are created (and marked), and
 //!   a probe file is created and removed where a file will be written.
 //! - Names keep their bytes (`OsStr`); a non-UTF-8 name is never replaced by a shared one.
@@ -99,9 +100,8 @@ impl Paths {
         Ok(())
     }
 
-    /// The command's output folder `dir`, in which it writes files named `names` (and
-    /// folders, for `--compare`). The folder is the command's own when it does not exist yet,
-    /// holds [`MARKER`], or holds nothing but entries of these names.
+    /// The command's output folder `dir`, in which it writes files named `names`. The folder
+    /// is the command's own when it does not exist yet, is empty, or holds [`MARKER`].
     pub fn out_dir(&mut self, dir: &Path, names: &[OsString]) -> Result<(), CliError> {
         let own = match std::fs::metadata(dir) {
             Err(_) => true,
@@ -117,8 +117,8 @@ impl Paths {
                         .map_err(|e| {
                             usage(format!("--out {}: cannot read it ({e})", dir.display()))
                         })?
-                        .filter_map(Result::ok)
-                        .all(|e| names.iter().any(|n| *n == e.file_name()))
+                        .next()
+                        .is_none()
             }
         };
         for n in names {
@@ -176,6 +176,13 @@ impl Paths {
             if !self.force && !in_own && p.exists() {
                 return Err(usage(format!(
                     "{what}: {} exists; pass --force to overwrite it, or choose another path",
+                    p.display()
+                )));
+            }
+            let link = std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
+            if !self.force && link {
+                return Err(usage(format!(
+                    "{what}: {} is a symbolic link; pass --force to write through it, or remove it",
                     p.display()
                 )));
             }
@@ -274,9 +281,23 @@ mod tests {
         std::fs::remove_file(d.join("notes.txt")).unwrap();
         let mut p = Paths::new(false);
         p.out_dir(&d, &names).unwrap();
+        assert!(
+            p.check().is_err(),
+            "a folder of the same names is no proof: no marker"
+        );
+        std::fs::write(d.join(MARKER), b"").unwrap();
+        let mut p = Paths::new(false);
+        p.out_dir(&d, &names).unwrap();
         p.check().unwrap();
-        assert!(d.join(MARKER).exists());
         assert_eq!(std::fs::read(d.join("report.json")).unwrap(), b"old");
+        let fresh = tmp("fresh");
+        let mut p = Paths::new(false);
+        p.out_dir(&fresh, &names).unwrap();
+        p.check().unwrap();
+        assert!(
+            fresh.join(MARKER).exists(),
+            "an empty folder becomes the command's own"
+        );
         let file = d.join("report.json");
         let mut p = Paths::new(false);
         assert!(p.out_dir(&file, &names).is_err(), "a file is not a folder");

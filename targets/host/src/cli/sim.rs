@@ -58,6 +58,8 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
     } else {
         vec![a.method]
     };
+    sc.check_work(a.trials.unwrap_or(sc.trials))
+        .map_err(|e| usage(format!("--scenario {}: {e}", a.scenario)))?;
     let dir_of = |p: Method| {
         if a.compare {
             a.out.join(p.name())

@@ -1,24 +1,22 @@
 //! Parsers of option values with units, for clap: each rejects what is not a finite number in
 //! range, naming the unit.
 
-/// Parses a finite, positive length in metres.
-pub fn positive_metres(s: &str) -> Result<f32, String> {
+/// Parses a depth scale, 1e-6 to 10 metres per depth unit (0.001 for millimetres).
+pub fn positive_scale(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) if (1e-6..=10.0).contains(&v) => Ok(v),
         Ok(_) => Err(format!(
-            "`{s}` must be a finite length greater than 0 (metres)"
+            "`{s}` must be a scale from 1e-6 to 10 (metres per unit)"
         )),
         Err(e) => Err(format!("`{s}` is not a number: {e}")),
     }
 }
 
-/// Parses a finite, positive scale (metres per depth unit).
-pub fn positive_scale(s: &str) -> Result<f32, String> {
+/// Parses a length in metres within `lo..=hi` (finite).
+pub fn metres_in(s: &str, lo: f32, hi: f32) -> Result<f32, String> {
     match s.parse::<f32>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(_) => Err(format!(
-            "`{s}` must be a finite scale greater than 0 (metres per unit)"
-        )),
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("`{s}` must be a length from {lo} to {hi} metres")),
         Err(e) => Err(format!("`{s}` is not a number: {e}")),
     }
 }
@@ -33,17 +31,6 @@ pub fn share(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
         Ok(_) => Err(format!("`{s}` must be a share from 0 to 1")),
-        Err(e) => Err(format!("`{s}` is not a number: {e}")),
-    }
-}
-
-/// Parses a finite, non-negative length in metres.
-pub fn non_negative_metres(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        Ok(_) => Err(format!(
-            "`{s}` must be a finite length of at least 0 (metres)"
-        )),
         Err(e) => Err(format!("`{s}` is not a number: {e}")),
     }
 }
@@ -81,12 +68,18 @@ mod tests {
 
     #[test]
     fn lengths_are_validated_with_units_in_the_message() {
-        assert_eq!(positive_metres("0.8"), Ok(0.8));
-        assert!(positive_metres("0").unwrap_err().contains("metres"));
-        assert!(positive_metres("nan").is_err());
-        assert!(positive_metres("abc").unwrap_err().contains("not a number"));
-        assert_eq!(non_negative_metres("0"), Ok(0.0));
-        assert!(non_negative_metres("-0.1").is_err());
+        assert_eq!(metres_in("0.8", 0.1, 10.0), Ok(0.8));
+        assert!(metres_in("0", 0.1, 10.0).unwrap_err().contains("metres"));
+        assert!(metres_in("nan", 0.0, 1.0).is_err());
+        assert!(metres_in("inf", 0.0, 1.0).is_err());
+        assert!(
+            metres_in("abc", 0.0, 1.0)
+                .unwrap_err()
+                .contains("not a number")
+        );
+        assert_eq!(metres_in("0", 0.0, 1.0), Ok(0.0));
+        assert!(metres_in("-0.1", 0.0, 1.0).is_err());
+        assert!(positive_scale("1e30").is_err() && positive_scale("0.001").is_ok());
         assert!(share("1.5").is_err());
         assert!(
             positive_scale("-1")

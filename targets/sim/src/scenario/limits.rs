@@ -24,6 +24,14 @@ pub const MAX_COORDINATE_M: f64 = 10_000.0;
 /// Longest simulated time of a trial, seconds (two hours).
 pub const MAX_TIME_S: f64 = 7_200.0;
 
+/// The most work one `sim` run may plan with the oracle detector: trials × frames a trial
+/// (`max_time_s` × `frame_hz`) × objects in the world, object-frames (about 20 ns each, all
+/// of a trial's work included).
+pub const MAX_OBJECT_FRAMES: f64 = 2e10;
+/// The most work one `sim` run may plan with the `render` detector: trials × frames a trial
+/// × pixels a frame, pixel-frames (about 0.7 µs each, rendering and segmenting).
+pub const MAX_PIXEL_FRAMES: f64 = 1e10;
+
 /// A number as an error message shows it: short, whatever its size.
 pub(super) fn show(v: f64) -> String {
     if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) {

@@ -248,6 +248,48 @@ impl Scenario {
         Ok(s)
     }
 
+    /// Checks that `trials` trials of this scenario are work of a bounded size: a trial
+    /// simulates at most `max_time_s`, so the planned frames, times the objects the oracle
+    /// looks at or the pixels the renderer draws, must stay under
+    /// [`limits::MAX_OBJECT_FRAMES`] or [`limits::MAX_PIXEL_FRAMES`]. The message says what
+    /// to lower.
+    pub fn check_work(&self, trials: u32) -> Result<(), String> {
+        let w = &self.world;
+        let frames = f64::from(trials) * (self.max_time_s * self.camera.frame_hz).ceil();
+        let (work, max, what) = match self.camera.detector {
+            DetectorKind::Oracle => {
+                let rows = f64::from(w.aisles) + 1.0;
+                let per_row = f64::from(w.vines_per_row)
+                    * (1.0
+                        + if w.posts_every > 0 {
+                            1.0 / f64::from(w.posts_every)
+                        } else {
+                            0.0
+                        });
+                let objects = if w.objects.is_empty() {
+                    rows * per_row
+                } else {
+                    w.objects.len() as f64
+                };
+                (frames * objects, limits::MAX_OBJECT_FRAMES, "object-frames")
+            }
+            DetectorKind::Render => {
+                let px = f64::from(self.camera.render_width_px).powi(2) * 0.75;
+                (frames * px, limits::MAX_PIXEL_FRAMES, "pixel-frames")
+            }
+        };
+        if work <= max {
+            return Ok(());
+        }
+        Err(format!(
+            "{trials} trial(s) of up to {} s at {} frames per second plan {} {what}, more than the {} one run may; lower the trials, max_time_s, frame_hz or the world's size",
+            limits::show(self.max_time_s),
+            limits::show(self.camera.frame_hz),
+            limits::show(work),
+            limits::show(max)
+        ))
+    }
+
     /// A built-in scenario by name, or a file by path.
     pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
         if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
@@ -258,14 +300,7 @@ impl Scenario {
             line: 0,
             column: 0,
             message: if e.kind() == std::io::ErrorKind::NotFound {
-                format!(
-                    "no such file, and no built-in scenario of that name; built-in scenarios are: {}",
-                    BUILT_IN
-                        .iter()
-                        .map(|(n, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
+                "no such file, and no built-in scenario of that name (`vinepilot scenarios` lists them)".to_string()
             } else {
                 format!("cannot read it ({e})")
             },
@@ -316,8 +351,11 @@ mod tests {
     }
 
     #[test]
-    fn missing_files_say_what_exists() {
+    fn missing_files_say_where_to_look() {
         let e = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
-        assert!(e.message.contains("field-row"), "{e}");
+        assert!(
+            e.message.contains("`vinepilot scenarios` lists them"),
+            "{e}"
+        );
     }
 }
