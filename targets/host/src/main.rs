@@ -14,7 +14,9 @@ use std::process::ExitCode;
 use vinepilot::cli::{self, Cli, CliError};
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // Off unless RUST_LOG asks: a library's log line would break the one-line error rule, and
+    // everything a run must say is in its outputs and its error.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off")).init();
     let result = match Cli::try_parse() {
         Ok(c) => cli::run(c),
         // Help and version are not errors; clap prints them (a closed stdout is a failure).
@@ -31,19 +33,24 @@ fn main() -> ExitCode {
             ))
         }
         // A bad argument: clap's message, first line, as every other usage error.
-        Err(e) => Err(CliError::Usage(
-            e.render()
-                .to_string()
-                .lines()
-                .next()
-                .unwrap_or("bad arguments")
-                .trim_start_matches("error: ")
-                .to_string(),
-        )),
+        // (A missing argument's name is on the indented lines that follow the first.)
+        Err(e) => Err(CliError::Usage({
+            let text = e.render().to_string();
+            let mut lines = text.lines();
+            let first = lines.next().unwrap_or("bad arguments").trim_start_matches("error: ");
+            let more: Vec<&str> = lines
+                .take_while(|l| l.starts_with("  "))
+                .map(str::trim)
+                .collect();
+            if more.is_empty() {
+                first.to_string()
+            } else {
+                format!("{first} {}", more.join(", "))
+            }
+        })),
     };
     match result {
-        // A closed standard output (`| head`) is the reader's choice, not a failure.
-        Ok(()) | Err(CliError::Closed) => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())

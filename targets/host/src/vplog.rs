@@ -204,8 +204,18 @@ pub fn record_first_trial(spec: &crate::run::RunSpec<'_>, path: &Path) -> Result
     ))
 }
 
-/// Largest event log read, bytes (a 900 s trial of the 200-vine long row is about 1 MB).
-pub const MAX_LOG_BYTES: u64 = 256 << 20;
+/// Largest event log read, bytes (a 900 s trial of the 200-vine long row is about 1 MB; the
+/// largest world for 7200 s is a few tens of MB).
+pub const MAX_LOG_BYTES: u64 = 64 << 20;
+
+/// Why a replay failed.
+#[derive(Debug)]
+pub enum ReplayFailure {
+    /// A log or the stream to compare with is unreadable or corrupt: bad input.
+    Input(String),
+    /// The work failed: the stream could not be written, or it differs from `--compare`.
+    Work(String),
+}
 
 /// Reads a log of at most [`MAX_LOG_BYTES`].
 fn read_log(log: &Path) -> Result<Vec<u8>, String> {
@@ -213,18 +223,27 @@ fn read_log(log: &Path) -> Result<Vec<u8>, String> {
 }
 
 /// `vinepilot replay LOG --out CMDS [--compare OTHER]`. Returns a line for the user.
-pub fn replay_file(log: &Path, out: &Path, compare_with: Option<&Path>) -> Result<String, String> {
-    let bytes = read_log(log)?;
-    let (cmds, s) = replay(&bytes).map_err(|e| format!("{}: {e}", log.display()))?;
-    std::fs::write(out, &cmds).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    if let Some(other) = compare_with {
-        let theirs = read_log(other)?;
-        if let Some(d) = compare(&cmds, &theirs) {
-            return Err(format!(
-                "{} differs from the host's stream: {d}",
-                other.display()
-            ));
-        }
+pub fn replay_file(
+    log: &Path,
+    out: &Path,
+    compare_with: Option<&Path>,
+) -> Result<String, ReplayFailure> {
+    let bytes = read_log(log).map_err(ReplayFailure::Input)?;
+    let theirs = compare_with
+        .map(read_log)
+        .transpose()
+        .map_err(ReplayFailure::Input)?;
+    let (cmds, s) =
+        replay(&bytes).map_err(|e| ReplayFailure::Input(format!("{}: {e}", log.display())))?;
+    std::fs::write(out, &cmds)
+        .map_err(|e| ReplayFailure::Work(format!("cannot write {}: {e}", out.display())))?;
+    if let (Some(other), Some(theirs)) = (compare_with, theirs)
+        && let Some(d) = compare(&cmds, &theirs)
+    {
+        return Err(ReplayFailure::Work(format!(
+            "{} differs from the host's stream: {d}",
+            other.display()
+        )));
     }
     Ok(format!(
         "replayed {} events: {} command frames, final state {}; wrote {}",

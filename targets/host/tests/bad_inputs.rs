@@ -43,11 +43,22 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (u64, u64)> {
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
-            if p.is_dir() {
+            let m = std::fs::symlink_metadata(&p).unwrap();
+            if m.is_dir() {
                 stack.push(p);
                 continue;
             }
-            let len = std::fs::metadata(&p).unwrap().len();
+            if m.file_type().is_symlink() {
+                let to = std::fs::read_link(&p).unwrap();
+                out.insert(p, (u64::MAX, to.as_os_str().len() as u64));
+                continue;
+            }
+            if !m.is_file() {
+                // A pipe: reading it would block; its existence is what counts.
+                out.insert(p, (u64::MAX - 1, 0));
+                continue;
+            }
+            let len = m.len();
             let sum = if len > 64 << 20 {
                 0
             } else {
@@ -323,6 +334,49 @@ fn fixtures(f: &Path) {
     bomb.extend(&idat);
     bomb.extend(crc32(&idat).to_be_bytes());
     std::fs::write(f.join("bomb.png"), bomb).unwrap();
+    // Found in review: a marker that is a link to an input, another command's folder, pipes,
+    // hard links, a wide alias expansion, a long log of zeros, control characters.
+    std::fs::create_dir_all(f.join("linked")).unwrap();
+    std::fs::write(f.join("linked/report.json"), b"mine").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(f.join("scene.toml"), f.join("linked/.vinepilot-out")).unwrap();
+    let o = Command::new(bin())
+        .args(["render-scenes", "--count", "1", "--width", "64", "--out"])
+        .arg(f.join("scenes"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sim_marker = "vinepilot sim\nmade by a test\n";
+    for d in ["ownpipe", "ownlink", "ownrec"] {
+        std::fs::create_dir_all(f.join(d)).unwrap();
+        std::fs::write(f.join(d).join(".vinepilot-out"), sim_marker).unwrap();
+    }
+    #[cfg(unix)]
+    {
+        let fifo = |p: &Path| {
+            let o = Command::new("mkfifo").arg(p).output().expect("mkfifo runs");
+            assert!(o.status.success());
+        };
+        fifo(&f.join("pipe"));
+        fifo(&f.join("ownpipe/report.json"));
+    }
+    std::fs::hard_link(f.join("rgb.png"), f.join("ownlink/report.json")).unwrap();
+    std::fs::write(f.join("ownrec/notes.txt"), b"keep me").unwrap();
+    let mut wide = format!("a: &a [{}]\nb: [", vec!["0"; 16_000].join(","));
+    wide += &vec!["*a"; 10_000].join(",");
+    wide += "]\nK: [50, 0, 32, 0, 50, 24, 0, 0, 1]\nwidth: 64\nheight: 48\n";
+    std::fs::write(f.join("wide-alias.yaml"), wide).unwrap();
+    sparse(&f.join("zeros.vplog"), 100 << 20);
+    std::fs::write(
+        f.join("ctrl.toml"),
+        format!("{HEAD}[world]\n\"x\\r\\u001b[2K\" = 1\n"),
+    )
+    .unwrap();
+    std::fs::write(
+        f.join("late-fault.toml"),
+        format!("{HEAD}max_time_s = 10\n[[faults]]\nkind = \"estop\"\nat_s = 20\n"),
+    )
+    .unwrap();
     // A folder of a user's that is not vinepilot's output folder.
     std::fs::create_dir_all(f.join("mine")).unwrap();
     std::fs::write(f.join("mine/report.json"), b"{\"mine\": true}").unwrap();

@@ -106,7 +106,8 @@ fn sim_record_then_replay_from_the_command_line() {
         "--compare",
         other.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
+    // Streams that differ are the work's result on valid input: exit code 1.
+    assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("differs from the host's stream"));
     // --record cannot be combined with --compare (two methods, one log).
     let o = vinepilot(&["sim", "--compare", "--record", ls]);

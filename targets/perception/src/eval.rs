@@ -4,7 +4,7 @@
 //! half their pixels predicted.
 
 use super::{Rgb, Segmenter, io};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use vinepilot_core::instance;
 
 /// The figures of one evaluation.
@@ -26,26 +26,65 @@ pub struct SegScores {
     pub unpaired: usize,
 }
 
-/// Evaluates `det` on the pairs in `dir`.
-pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String> {
+/// Checks the pairs in `dir` before any is evaluated: each image and mask a regular, complete
+/// file within the limits, of one size (from the headers). Returns the pairs.
+pub fn check_dataset(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, String> {
+    let mut pairs = Vec::new();
+    for (f, m) in list(dir)? {
+        let Some(m) = m else { continue };
+        let a = crate::limits::check_image(&f, "image")?;
+        let b = crate::limits::check_image(&m, "mask")?;
+        if a != b {
+            return Err(format!(
+                "{}: mask is {}x{}, image is {}x{}",
+                m.display(),
+                b.0,
+                b.1,
+                a.0,
+                a.1
+            ));
+        }
+        pairs.push((f, m));
+    }
+    if pairs.is_empty() {
+        return Err(format!(
+            "{}: no *.jpg + *_mask.png pairs to evaluate",
+            dir.display()
+        ));
+    }
+    Ok(pairs)
+}
+
+/// The `*.jpg` files of `dir`, in order, each with its `*_mask.png` if there is one.
+fn list(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, String> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: cannot read the dataset folder ({e})", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "jpg"))
         .collect();
     files.sort();
+    Ok(files
+        .into_iter()
+        .filter_map(|f| {
+            let mut name = f.file_stem()?.to_os_string();
+            name.push("_mask.png");
+            let m = f.with_file_name(name);
+            let m = m.exists().then_some(m);
+            Some((f, m))
+        })
+        .collect())
+}
+
+/// Evaluates `det` on the pairs in `dir`.
+pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String> {
     let (mut tp, mut fp, mut fneg) = (0u64, 0u64, 0u64);
     let (mut inst_total, mut inst_found, mut images) = (0usize, 0usize, 0usize);
     let mut unpaired = 0usize;
-    for f in files {
-        let Some(stem) = f.file_stem() else { continue };
-        let mut name = stem.to_os_string();
-        name.push("_mask.png");
-        let m = f.with_file_name(name);
-        if !m.exists() {
+    for (f, m) in list(dir)? {
+        let Some(m) = m else {
             unpaired += 1;
             continue;
-        }
+        };
         let rgb = io::read_rgb(&f)?;
         let gt = crate::limits::open_image(&m, "mask")?.to_luma8();
         if (gt.width(), gt.height()) != (rgb.width, rgb.height) {

@@ -104,6 +104,7 @@ pub fn depth_dimensions(path: &Path) -> Result<(u32, u32), String> {
     {
         return limits::image_dimensions(path, "depth image");
     }
+    limits::regular(path, "depth image")?;
     let mut head = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(1 << 16).read_to_end(&mut head))
@@ -115,6 +116,7 @@ pub fn depth_dimensions(path: &Path) -> Result<(u32, u32), String> {
 /// Reads a `.npy` depth file: its header first (at most 64 KiB), then the data only if the
 /// shape is within [`MAX_IMAGE_SIDE`] and the file holds exactly that many samples.
 fn read_npy_file(path: &Path) -> Result<DepthFile, String> {
+    limits::regular(path, "depth image")?;
     let mut f = std::fs::File::open(path).map_err(|e| format!("cannot read it ({e})"))?;
     let len = f
         .metadata()
@@ -241,6 +243,11 @@ pub fn read_camera(spec: &str) -> Result<Intrinsics, String> {
         })?;
     let text = String::from_utf8(bytes)
         .map_err(|_| format!("{spec}: the camera file is not UTF-8 text; expected YAML or JSON"))?;
+    if limits::has_yaml_alias(&text) {
+        return Err(format!(
+            "{spec}: YAML anchors and aliases (`&name`, `*name`) are not read in a camera file; write the values out"
+        ));
+    }
     let depth = limits::nesting_depth(&text);
     if depth > limits::MAX_CAMERA_NESTING {
         return Err(format!(

@@ -10,8 +10,9 @@ pub const MAX_IMAGE_BYTES: u64 = 64 << 20;
 /// Widest and tallest image read, pixels (4K cameras are 3840 wide; a bigger limit would let
 /// a corrupt image allocate past 200 MB before it is refused).
 pub const MAX_IMAGE_SIDE: u32 = 4096;
-/// Largest model file read, bytes.
-pub const MAX_MODEL_BYTES: u64 = 512 << 20;
+/// Largest model file read, bytes (YOLOv8l-seg exports are about 180 MB; a bigger file would
+/// take more than 200 MB before a refusal).
+pub const MAX_MODEL_BYTES: u64 = 160 << 20;
 /// Largest camera file read, bytes (a CameraInfo file is a few hundred bytes).
 pub const MAX_CAMERA_BYTES: u64 = 64 << 10;
 /// Deepest nesting of lists and maps in a camera file (its own is two deep).
@@ -20,9 +21,29 @@ pub const MAX_CAMERA_NESTING: usize = 16;
 /// How deeply `[`/`{` nest in `text`, outside quoted strings (a YAML parser takes quadratic
 /// time on deep flow nesting, so it is refused before parsing).
 pub fn nesting_depth(text: &str) -> usize {
+    yaml_shape(text).0
+}
+
+/// True if `text` has a YAML anchor or alias (`&name`, `*name`) outside quoted strings: a
+/// camera file needs none, and aliases expand into gigabytes (a "billion laughs").
+pub fn has_yaml_alias(text: &str) -> bool {
+    yaml_shape(text).1
+}
+
+/// The deepest nesting and whether there is an anchor or alias, outside quoted strings.
+fn yaml_shape(text: &str) -> (usize, bool) {
     let (mut depth, mut max, mut quote) = (0usize, 0usize, None::<char>);
-    let mut escaped = false;
+    let (mut escaped, mut alias, mut sigil, mut before) = (false, false, false, ' ');
     for c in text.chars() {
+        // `&` or `*` that starts a token (after a space, a bracket, a comma or a colon) and is
+        // followed by a name.
+        if quote.is_none() && sigil && (c.is_alphanumeric() || c == '_') {
+            alias = true;
+        }
+        sigil = quote.is_none()
+            && matches!(c, '&' | '*')
+            && (before.is_whitespace() || matches!(before, '[' | ',' | '{' | ':' | '-'));
+        before = c;
         match quote {
             Some(q) => {
                 if escaped {
@@ -44,13 +65,49 @@ pub fn nesting_depth(text: &str) -> usize {
             },
         }
     }
-    max
+    (max, alias)
+}
+
+/// Refuses what is not a regular file (a pipe or a device would block or never end); gives
+/// its length, bytes.
+pub fn regular(path: &Path, what: &str) -> Result<u64, String> {
+    let m = std::fs::metadata(path)
+        .map_err(|e| format!("{}: cannot read the {what} ({e})", path.display()))?;
+    if !m.is_file() {
+        return Err(format!(
+            "{}: the {what} must be a regular file, not {}",
+            path.display(),
+            if m.is_dir() {
+                "a folder"
+            } else {
+                "a pipe, socket or device"
+            }
+        ));
+    }
+    Ok(m.len())
+}
+
+/// Checks an image file without decoding it: a regular file within the limits, its size
+/// from the header, and a JPEG's end-of-image marker. Returns (width, height).
+pub fn check_image(path: &Path, what: &str) -> Result<(u32, u32), String> {
+    let wh = image_dimensions(path, what)?;
+    let jpeg = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .is_ok_and(|r| r.format() == Some(image::ImageFormat::Jpeg));
+    if jpeg && !ends_with_eoi(path) {
+        return Err(format!(
+            "{}: cannot read the {what} (the JPEG is truncated: it has no end-of-image marker)",
+            path.display()
+        ));
+    }
+    Ok(wh)
 }
 /// The range of a camera's focal lengths, pixels.
 pub const FOCAL_PX: (f64, f64) = (1.0, 100_000.0);
 
 /// Reads `path` whole if it is at most `max` bytes; `what` names it in errors.
 pub fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>, String> {
+    regular(path, what)?;
     let f = std::fs::File::open(path)
         .map_err(|e| format!("{}: cannot read the {what} ({e})", path.display()))?;
     let len = f
@@ -93,6 +150,7 @@ pub fn image_dimensions(path: &Path, what: &str) -> Result<(u32, u32), String> {
     let len = std::fs::metadata(path)
         .map_err(|e| fail(e.to_string()))?
         .len();
+    regular(path, what)?;
     if len > MAX_IMAGE_BYTES {
         return Err(fail(format!(
             "it is {len} bytes; at most {MAX_IMAGE_BYTES} are read"
@@ -186,6 +244,8 @@ mod tests {
         assert!(check_side(20_000, 20_000).unwrap_err().contains("4096"));
         assert_eq!(nesting_depth("K: [1, 2, {a: \"[[[\"}]"), 2);
         assert_eq!(nesting_depth(&"[".repeat(1000)), 1000);
+        assert!(has_yaml_alias("a: &x [1]\nb: *x\n"));
+        assert!(!has_yaml_alias("K: [1, 2*3, \"&a\"]\nname: a&b\n"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -219,10 +219,25 @@ impl YoloSeg {
             return Err(format!("the input has shape {dims:?}; {expect}"));
         }
         let fixed = match (dims[2], dims[3]) {
-            (Some(h), Some(w)) => Some((w as u32, h as u32)),
+            (Some(h), Some(w)) => {
+                let side = |v: i64| {
+                    u32::try_from(v)
+                        .ok()
+                        .filter(|v| (1..=2048).contains(v))
+                        .ok_or_else(|| {
+                            format!("the input declares a side of {v} pixels; at most 2048 are run")
+                        })
+                };
+                Some((side(w)?, side(h)?))
+            }
             _ => None,
         };
         let (w, h) = fixed.or(size).unwrap_or((640, 640));
+        if w > 2048 || h > 2048 {
+            return Err(format!(
+                "input size {w}x{h}: at most 2048 pixels a side are run (YOLO exports are 640)"
+            ));
+        }
         if w % 32 != 0 || h % 32 != 0 || w == 0 || h == 0 {
             return Err(format!(
                 "input size {w}x{h}: the sides must be multiples of 32"

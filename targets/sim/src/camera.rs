@@ -4,8 +4,10 @@
 //! `[sensor_faults.camera]`: dropped, delayed, stale and NaN observations), and what comes out
 //! at the frame's time is the batch the navigator is fed.
 //!
-//! A frame with more than [`FRAME_CAPACITY`] observations keeps the first ones; the rest are
-//! counted in [`Camera::overflowed`] and reported by the trial, never lost silently.
+//! A frame carries at most [`FRAME_CAPACITY`] observations, what one wire event (and so a
+//! recorded `.vplog`, and the firmware) carries: a denser frame keeps the first ones, and the
+//! rest are counted in [`Camera::overflowed`] (and the frames in [`Camera::frames_over`]) and
+//! reported by the trial, never lost silently.
 
 use crate::detector::Detector;
 use crate::pose::SimPose;
@@ -16,8 +18,8 @@ use vinepilot_hal::ObservationSource;
 use vinepilot_hal::fake::Scripted;
 use vinepilot_hal::fault::{FaultCounts, FaultyObservations};
 
-/// Observations one simulated frame can queue (a frame sees a few dozen trunks at most).
-pub const FRAME_CAPACITY: usize = 256;
+/// Observations one simulated frame carries: the wire's batch, `config::BATCH_CAPACITY`.
+pub const FRAME_CAPACITY: usize = vinepilot_core::config::BATCH_CAPACITY;
 
 /// The camera: a detector, and the hal source its frames go through.
 pub struct Camera<'d> {
@@ -26,6 +28,8 @@ pub struct Camera<'d> {
     batch: Vec<Observation>,
     /// Observations lost because a frame held more than [`FRAME_CAPACITY`].
     pub overflowed: u32,
+    /// Frames that held more than [`FRAME_CAPACITY`].
+    pub frames_over: u32,
 }
 
 /// One frame as the navigator gets it.
@@ -46,6 +50,7 @@ impl<'d> Camera<'d> {
             feed: FaultyObservations::new(Scripted::new(), faults.plan(), seed),
             batch: Vec::new(),
             overflowed: 0,
+            frames_over: 0,
         }
     }
 
@@ -64,6 +69,9 @@ impl<'d> Camera<'d> {
             }
         }
         self.overflowed = self.overflowed.saturating_add(lost);
+        if lost > 0 {
+            self.frames_over = self.frames_over.saturating_add(1);
+        }
         self.batch.clear();
         // The queue's error type is `Infallible`; the loop ends when nothing more is due.
         while let Ok(Some(o)) = self.feed.poll(t) {

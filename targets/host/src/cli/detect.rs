@@ -34,10 +34,10 @@ pub struct DetectArgs {
     /// model.
     #[arg(long)]
     yolo: Option<PathBuf>,
-    /// YOLO: minimum class score, 0–1.
-    #[arg(long, default_value_t = 0.25, value_parser = share_f32)]
-    yolo_conf: f32,
-    /// YOLO: the class indices that are trunks (default: all).
+    /// YOLO: minimum class score, 0–1 (default 0.25); only with --yolo.
+    #[arg(long, value_parser = share_f32)]
+    yolo_conf: Option<f32>,
+    /// YOLO: the class indices that are trunks (default: all); only with --yolo.
     #[arg(long, value_delimiter = ',')]
     yolo_classes: Vec<usize>,
     /// Output folder: DIR/trunks.json and DIR/overlay.png. A folder from an earlier run is
@@ -51,7 +51,12 @@ pub struct DetectArgs {
 
 /// Runs `vinepilot detect`.
 pub fn run(a: &DetectArgs) -> Result<(), CliError> {
-    let mut paths = Paths::new(a.force);
+    if a.yolo.is_none() && (a.yolo_conf.is_some() || !a.yolo_classes.is_empty()) {
+        return Err(usage(
+            "--yolo-conf and --yolo-classes apply to a YOLO model: give it with --yolo FILE",
+        ));
+    }
+    let mut paths = Paths::new("detect", a.force);
     paths.input("--rgb", &a.rgb)?;
     paths.input("--depth", &a.depth)?;
     if !matches!(a.camera.as_str(), "d435" | "zed") {
@@ -63,10 +68,10 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
         }
     }
     paths.out_dir(&a.out, &["trunks.json".into(), "overlay.png".into()])?;
-    paths.check()?;
-    // The sizes from the headers first: a mismatch is refused before any pixel is read.
+    // The camera and the sizes from the headers first, before any folder is made: a mismatch
+    // is refused before any pixel is read.
     let camera = io::read_camera(&a.camera).map_err(usage)?;
-    let (rw, rh) = perception::limits::image_dimensions(&a.rgb, "RGB image").map_err(usage)?;
+    let (rw, rh) = perception::limits::check_image(&a.rgb, "RGB image").map_err(usage)?;
     let (dw, dh) = io::depth_dimensions(&a.depth).map_err(usage)?;
     if (rw, rh) != (dw, dh) || (rw, rh) != (camera.width(), camera.height()) {
         return Err(usage(format!(
@@ -75,6 +80,7 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
             camera.height()
         )));
     }
+    paths.check()?;
     let rgb = io::read_rgb(&a.rgb).map_err(usage)?;
     let depth = io::read_depth(&a.depth).map_err(usage)?;
     let mut buf = Vec::new();
@@ -85,7 +91,7 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
         Box::new(ColourSegmenter::default())
     } else if let Some(y) = &a.yolo {
         let mut m = perception::yolo::YoloSeg::from_path(y, None).map_err(usage)?;
-        m.params.conf = a.yolo_conf;
+        m.params.conf = a.yolo_conf.unwrap_or(0.25);
         m.set_classes(&a.yolo_classes)
             .map_err(|e| usage(format!("--yolo-classes: {e}")))?;
         Box::new(m)
@@ -99,7 +105,7 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
     };
     let cfg = Config::robust().depth;
     let (trunks, scores) =
-        perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(usage)?;
+        perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(runtime)?;
     let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
     io::write_trunks(&tj, det.name(), rgb.width, rgb.height, &trunks)
         .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))

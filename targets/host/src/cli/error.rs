@@ -11,9 +11,6 @@ pub enum CliError {
     Usage(String),
     /// The work failed on valid input (exit code 1).
     Runtime(String),
-    /// The reader of standard output went away (`| head`): the command stops quietly
-    /// (exit code 0).
-    Closed,
 }
 
 impl CliError {
@@ -22,17 +19,13 @@ impl CliError {
         match self {
             CliError::Usage(_) => 2,
             CliError::Runtime(_) => 1,
-            CliError::Closed => 0,
         }
     }
 }
 
 impl std::fmt::Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let m = match self {
-            CliError::Usage(m) | CliError::Runtime(m) => m.as_str(),
-            CliError::Closed => "standard output was closed",
-        };
+        let (CliError::Usage(m) | CliError::Runtime(m)) = self;
         f.write_str(&one_line(m))
     }
 }
@@ -46,12 +39,25 @@ pub const MAX_MESSAGE_CHARS: usize = 240;
 /// but a quoted key or value) cut to its first 40 and last 10 (a quoted key or value may be megabytes long), and the whole at most
 /// [`MAX_MESSAGE_CHARS`].
 pub fn one_line(m: &str) -> String {
+    // Every other line or page break (\r, \u{85}, \u{2028}) and every control character
+    // (an escape sequence would act on the terminal) is written escaped.
     let joined = m
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join("; ");
+        .join("; ")
+        .chars()
+        .flat_map(|c| {
+            let odd = c.is_control() || matches!(c, '\u{2028}' | '\u{2029}');
+            let s: String = if odd {
+                c.escape_default().collect()
+            } else {
+                c.to_string()
+            };
+            s.chars().collect::<Vec<_>>()
+        })
+        .collect::<String>();
     let words: Vec<String> = joined
         .split(' ')
         .map(|w| {

@@ -83,6 +83,7 @@ mod tests {
             assert!(s.contains(&n), "{s}");
         }
         assert!(perception().contains(&image::MAX_IMAGE_SIDE.to_string()));
-        assert!(replay().contains("256 MiB") && sim().contains("--force"));
+        assert!(replay().contains(&format!("{} MiB", crate::vplog::MAX_LOG_BYTES >> 20)));
+        assert!(sim().contains("--force"));
     }
 }

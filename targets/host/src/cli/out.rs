@@ -1,7 +1,7 @@
 //! What the subcommands print on standard output, through [`say!`] and [`text`]: a write that
-//! fails is an error value, never a panic. A reader that closed the pipe (`vinepilot scenarios
-//! | head`) ends the command quietly ([`CliError::Closed`], exit code 0); the files it writes
-//! are complete either way, since stdout only says what was done.
+//! fails is an error value, never a panic. A reader that closed the pipe (`vinepilot segment
+//! … | head -1`) only stops the printing: the command does all its work and writes all its
+//! files, since standard output only says what was done.
 
 use super::error::{CliError, runtime};
 use std::io::Write;
@@ -17,10 +17,10 @@ macro_rules! say {
 /// Writes `s` to standard output.
 pub fn text(s: &str) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();
-    out.write_all(s.as_bytes())
-        .and_then(|()| out.flush())
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::BrokenPipe => CliError::Closed,
-            _ => runtime(format!("cannot write to standard output ({e})")),
-        })
+    match out.write_all(s.as_bytes()).and_then(|()| out.flush()) {
+        // The reader left: nothing more is printed, and the work goes on.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(runtime(format!("cannot write to standard output ({e})"))),
+        Ok(()) => Ok(()),
+    }
 }

@@ -40,7 +40,7 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
             })
         })
         .collect();
-    let mut paths = Paths::new(a.force);
+    let mut paths = Paths::new("render-scenes", a.force);
     paths.out_dir(&a.out, &names)?;
     paths.check()?;
     let opt = vinepilot_sim::scenes::SceneOptions {

@@ -24,14 +24,19 @@ pub struct ReplayArgs {
 
 /// Runs `vinepilot replay`.
 pub fn run(a: &ReplayArgs) -> Result<(), CliError> {
-    let mut paths = Paths::new(a.force);
+    let mut paths = Paths::new("replay", a.force);
     paths.input("LOG", &a.log)?;
     if let Some(c) = &a.compare {
         paths.input("--compare", c)?;
     }
     paths.out_file("--out", &a.out)?;
     paths.check()?;
-    let msg = crate::vplog::replay_file(&a.log, &a.out, a.compare.as_deref()).map_err(usage)?;
+    use crate::vplog::ReplayFailure;
+    let msg =
+        crate::vplog::replay_file(&a.log, &a.out, a.compare.as_deref()).map_err(|e| match e {
+            ReplayFailure::Input(m) => usage(m),
+            ReplayFailure::Work(m) => super::error::runtime(m),
+        })?;
     crate::say!("{msg}");
     Ok(())
 }

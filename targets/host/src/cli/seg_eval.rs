@@ -16,14 +16,17 @@ pub struct SegEvalArgs {
 
 /// Runs `vinepilot seg-eval`.
 pub fn run(a: &SegEvalArgs) -> Result<(), CliError> {
-    let mut paths = super::paths::Paths::new(false);
-    paths.input("--dataset", &a.dataset)?;
+    let mut paths = super::paths::Paths::new("seg-eval", false);
+    paths.input_dir("--dataset", &a.dataset)?;
     if let Some(m) = &a.model {
         paths.input("--model", m)?;
     }
     paths.check()?;
+    // Every pair's files and sizes before the model runs on any.
+    vinepilot_perception::eval::check_dataset(&a.dataset).map_err(usage)?;
     let mut m = load_model(a.model.as_deref())?;
-    let s = vinepilot_perception::eval::evaluate(&mut m, &a.dataset).map_err(usage)?;
+    let s =
+        vinepilot_perception::eval::evaluate(&mut m, &a.dataset).map_err(super::error::runtime)?;
     crate::say!("images           {}", s.images);
     crate::say!("IoU              {:.3}", s.iou);
     crate::say!("precision        {:.3}", s.precision);

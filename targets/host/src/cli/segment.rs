@@ -53,7 +53,11 @@ fn mask_names(images: &[PathBuf]) -> Result<Vec<OsString>, CliError> {
 /// Runs `vinepilot segment`.
 pub fn run(a: &SegmentArgs) -> Result<(), CliError> {
     let names = mask_names(&a.images)?;
-    let mut paths = Paths::new(a.force);
+    // Every image's header (and a JPEG's end) before the model loads or a mask is written.
+    for p in &a.images {
+        vinepilot_perception::limits::check_image(p, "image").map_err(usage)?;
+    }
+    let mut paths = Paths::new("segment", a.force);
     for p in &a.images {
         paths.input("IMAGE", p)?;
     }

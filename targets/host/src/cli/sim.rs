@@ -14,7 +14,7 @@ use vinepilot_sim::scenario;
 pub struct SimArgs {
     /// A built-in scenario name (see `vinepilot scenarios`) or a scenario TOML file.
     #[arg(long, default_value = scenario::DEFAULT)]
-    scenario: String,
+    scenario: std::ffi::OsString,
     /// Trials to run (default: the scenario's own count), 1–10000.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=vinepilot_sim::scenario::limits::MAX_TRIALS as i64))]
     trials: Option<u32>,
@@ -52,14 +52,18 @@ pub struct SimArgs {
 
 /// Runs `vinepilot sim`.
 pub fn run(a: &SimArgs) -> Result<(), CliError> {
-    let sc = scenario::Scenario::load(&a.scenario).map_err(|e| usage(e.to_string()))?;
+    let sc = scenario::Scenario::load_os(&a.scenario).map_err(|e| usage(e.to_string()))?;
+    let shown = std::path::Path::new(&a.scenario).display();
     let methods: Vec<Method> = if a.compare {
         vec![Method::Paper, Method::Robust]
     } else {
         vec![a.method]
     };
-    sc.check_work(a.trials.unwrap_or(sc.trials))
-        .map_err(|e| usage(format!("--scenario {}: {e}", a.scenario)))?;
+    // Both methods with --compare, and the recorded trial once more with --record.
+    let trials = a.trials.unwrap_or(sc.trials);
+    let planned = trials * if a.compare { 2 } else { 1 } + u32::from(a.record.is_some());
+    sc.check_work(planned)
+        .map_err(|e| usage(format!("--scenario {shown}: {e}")))?;
     let dir_of = |p: Method| {
         if a.compare {
             a.out.join(p.name())
@@ -67,8 +71,11 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
             a.out.clone()
         }
     };
-    let mut paths = Paths::new(a.force);
-    if !scenario::BUILT_IN.iter().any(|(n, _)| *n == a.scenario) {
+    let mut paths = Paths::new("sim", a.force);
+    if !scenario::BUILT_IN
+        .iter()
+        .any(|(n, _)| Some(*n) == a.scenario.to_str())
+    {
         paths.input("--scenario", std::path::Path::new(&a.scenario))?;
     }
     for &p in &methods {

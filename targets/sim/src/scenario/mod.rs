@@ -150,12 +150,19 @@ fn max_time() -> f64 {
 }
 
 /// Reads a scenario file of at most [`limits::MAX_SCENARIO_BYTES`].
-fn read_bounded(path: &str) -> std::io::Result<String> {
+fn read_bounded(path: &std::path::Path) -> std::io::Result<String> {
     use std::io::Read;
-    let f = std::fs::File::open(path)?;
-    if f.metadata()?.is_dir() {
+    // Before opening: a pipe would block the open itself.
+    let m = std::fs::metadata(path)?;
+    if m.is_dir() {
         return Err(std::io::Error::other("it is a folder"));
     }
+    if !m.is_file() {
+        return Err(std::io::Error::other(
+            "it is a pipe, socket or device, not a file",
+        ));
+    }
+    let f = std::fs::File::open(path)?;
     let mut text = String::new();
     f.take(limits::MAX_SCENARIO_BYTES + 1)
         .read_to_string(&mut text)?;
@@ -231,6 +238,20 @@ impl Scenario {
                 },
             }
         })?;
+        if let Some(f) = s.faults.iter().find(|f| f.at_s > s.max_time_s) {
+            let at = text.find("at_s").map_or((0, 0), |i| line_col(text, i));
+            return Err(ScenarioError {
+                file: file.to_string(),
+                line: at.0,
+                column: at.1,
+                message: format!(
+                    "a {:?} fault at_s = {} s would never fire: the trial stops at max_time_s = {} s",
+                    f.kind,
+                    limits::show(f.at_s),
+                    limits::show(s.max_time_s)
+                ),
+            });
+        }
         let w = &s.world;
         if w.jitter_m * 2.0 >= w.spacing_m {
             let at = text.find("jitter_m").map_or((0, 0), |i| line_col(text, i));
@@ -292,11 +313,21 @@ impl Scenario {
 
     /// A built-in scenario by name, or a file by path.
     pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
-        if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+        Self::load_os(std::ffi::OsStr::new(name_or_path))
+    }
+
+    /// A built-in scenario by name, or a file by path (any bytes: a path need not be UTF-8).
+    pub fn load_os(name_or_path: &std::ffi::OsStr) -> Result<Scenario, ScenarioError> {
+        if let Some((name, text)) = BUILT_IN
+            .iter()
+            .find(|(n, _)| Some(*n) == name_or_path.to_str())
+        {
             return Scenario::parse(text, &format!("{name}.toml"));
         }
-        let text = read_bounded(name_or_path).map_err(|e| ScenarioError {
-            file: name_or_path.to_string(),
+        let path = std::path::Path::new(name_or_path);
+        let file = path.display().to_string();
+        let text = read_bounded(path).map_err(|e| ScenarioError {
+            file: file.clone(),
             line: 0,
             column: 0,
             message: if e.kind() == std::io::ErrorKind::NotFound {
@@ -305,7 +336,7 @@ impl Scenario {
                 format!("cannot read it ({e})")
             },
         })?;
-        Scenario::parse(&text, name_or_path)
+        Scenario::parse(&text, &file)
     }
 }
 

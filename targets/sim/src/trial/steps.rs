@@ -253,14 +253,6 @@ impl<'a, 'r> Run<'a, 'r> {
         let t = self.now();
         let (truth_pose, odom) = (self.walker().truth, self.walker().odom_pose());
         let shot = self.camera.capture(t, truth_pose, odom, &mut self.rng);
-        if shot.overflowed > 0 {
-            self.out.reasons.push(format!(
-                "camera frame at {:.1} s: {} observations beyond the simulator's {} a frame were lost",
-                seconds(t),
-                shot.overflowed,
-                crate::camera::FRAME_CAPACITY
-            ));
-        }
         if k.is_multiple_of(self.frame_every * 5) {
             self.out.observations.extend(
                 shot.batch
@@ -308,6 +300,14 @@ impl<'a, 'r> Run<'a, 'r> {
     pub(super) fn finish(mut self) -> Trial {
         note_trunks(&self.nav, self.body.inner(), &mut self.ledger.seen);
         let mut out = self.out;
+        if self.camera.overflowed > 0 {
+            out.reasons.push(format!(
+                "{} camera frames held more than the {} observations a frame carries (the wire's batch); {} observations beyond were lost",
+                self.camera.frames_over,
+                crate::camera::FRAME_CAPACITY,
+                self.camera.overflowed
+            ));
+        }
         out.sim_s = seconds(self.clock.now());
         out.stopped = self.body.inner().target.is_none() && self.tool.running.is_none();
         out.final_state = self.nav.state();
