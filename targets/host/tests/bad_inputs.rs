@@ -346,7 +346,7 @@ fn fixtures(f: &Path) {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let sim_marker = "vinepilot sim\nmade by a test\n";
+    let sim_marker = "vinepilot output folder\nsim\n";
     for d in ["ownpipe", "ownlink", "ownrec"] {
         std::fs::create_dir_all(f.join(d)).unwrap();
         std::fs::write(f.join(d).join(".vinepilot-out"), sim_marker).unwrap();

@@ -149,7 +149,15 @@ fn ci_steps() -> Vec<Step> {
         host_step("demo", &["demo"]),
         host_step(
             "sim",
-            &["sim", "--trials", "2", "--out", "target/xtask-sim"],
+            // The xtask's own work folder (its files are replaced on every run).
+            &[
+                "sim",
+                "--trials",
+                "2",
+                "--force",
+                "--out",
+                "target/xtask-sim",
+            ],
         ),
     ]
 }

@@ -7,7 +7,7 @@ use vinepilot_perception::limits as image;
 use vinepilot_sim::scenario::limits as world;
 
 /// The path policy, as `--help` says it.
-pub const PATHS: &str = "Paths: an output is never an input; existing files are replaced only in vinepilot's own output folder (one it made, or an empty one, marked by .vinepilot-out) or with --force; every output is checked writable before any work.";
+pub const PATHS: &str = "Paths: an output is never an input; existing files are replaced only in vinepilot's own output folder (one it made or found empty, marked by .vinepilot-out) or with --force; links and pipes are never written through; every output is checked writable before any work.";
 
 fn with(limits: String) -> String {
     format!("{limits}\n\n{PATHS}\n\n{EXIT_CODES}")

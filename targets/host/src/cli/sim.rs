@@ -78,6 +78,10 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
     {
         paths.input("--scenario", std::path::Path::new(&a.scenario))?;
     }
+    if a.compare {
+        // The parent of paper/ and robust/ is made and marked as well.
+        paths.out_dir(&a.out, &[])?;
+    }
     for &p in &methods {
         paths.out_dir(&dir_of(p), &["report.json".into(), "map.svg".into()])?;
     }
