@@ -57,8 +57,10 @@ def render_scenes(folder, count, seed):
     if len(glob.glob(os.path.join(folder, "scene-*_mask.png"))) >= count:
         return
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    # --force: the folder is this script's own cache (a cache from before vinepilot marked its
+    # output folders has no mark).
     cmd = ["cargo", "run", "--quiet", "-p", "vinepilot", "--", "render-scenes", "--out", folder,
-           "--count", str(count), "--seed", str(seed)]
+           "--count", str(count), "--seed", str(seed), "--force"]
     print("rendering synthetic scenes:", " ".join(cmd))
     subprocess.run(cmd, cwd=root, check=True)
 
