@@ -107,10 +107,6 @@ impl<S> FaultyObservations<S> {
     pub const fn counts(&self) -> &FaultCounts {
         &self.counts
     }
-    /// The wrapped source.
-    pub const fn inner(&self) -> &S {
-        &self.inner
-    }
     /// The wrapped source, to feed or steer it.
     pub fn inner_mut(&mut self) -> &mut S {
         &mut self.inner

@@ -7,34 +7,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_vinepilot")
-}
-
-/// Runs the binary; `None` if it ran past `limit` (it is killed).
-fn run(args: &[String], limit: Duration) -> Option<std::process::Output> {
-    let mut child = Command::new(bin())
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return Some(child.wait_with_output().expect("output"));
-        }
-        if start.elapsed() > limit {
-            child.kill().expect("kill");
-            child.wait().expect("reap");
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
+mod common;
+use common::{bin, run_within as run};
 
 /// Every file under `dir` with a checksum of its bytes (FNV-1a; sparse files by length only).
 fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (u64, u64)> {

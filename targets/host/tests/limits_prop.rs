@@ -6,25 +6,13 @@
 
 use proptest::prelude::*;
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod common;
 
 fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vinepilot"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    let start = Instant::now();
-    while child.try_wait().expect("wait").is_none() {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "a run took over two minutes: {args:?}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.wait_with_output().expect("output")
+    common::run_within(args, Duration::from_secs(120))
+        .unwrap_or_else(|| panic!("a run took over two minutes: {args:?}"))
 }
 
 /// A number drawn around a range `lo..=hi`: inside it mostly (so that about half of the

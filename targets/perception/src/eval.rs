@@ -141,12 +141,6 @@ pub fn evaluate(det: &mut dyn Segmenter, dir: &Path) -> Result<SegScores, String
         ));
     }
     let r = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-    if images == 0 {
-        return Err(format!(
-            "{}: no *.jpg + *_mask.png pairs to evaluate ({unpaired} *.jpg without a mask)",
-            dir.display()
-        ));
-    }
     Ok(SegScores {
         images,
         iou: r(tp, tp + fp + fneg),

@@ -243,12 +243,12 @@ pub fn read_camera(spec: &str) -> Result<Intrinsics, String> {
         })?;
     let text = String::from_utf8(bytes)
         .map_err(|_| format!("{spec}: the camera file is not UTF-8 text; expected YAML or JSON"))?;
-    if limits::has_yaml_alias(&text) {
+    let (depth, alias) = limits::yaml_shape(&text);
+    if alias {
         return Err(format!(
             "{spec}: YAML anchors and aliases (`&name`, `*name`) are not read in a camera file; write the values out"
         ));
     }
-    let depth = limits::nesting_depth(&text);
     if depth > limits::MAX_CAMERA_NESTING {
         return Err(format!(
             "{spec}: lists and maps nest {depth} deep; a camera file nests at most {} (expected a CameraInfo-style YAML/JSON file)",

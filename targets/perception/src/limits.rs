@@ -30,8 +30,9 @@ pub fn has_yaml_alias(text: &str) -> bool {
     yaml_shape(text).1
 }
 
-/// The deepest nesting and whether there is an anchor or alias, outside quoted strings.
-fn yaml_shape(text: &str) -> (usize, bool) {
+/// Both at once, in one pass: the deepest nesting, and whether there is an anchor or alias,
+/// outside quoted strings.
+pub fn yaml_shape(text: &str) -> (usize, bool) {
     let (mut depth, mut max, mut quote) = (0usize, 0usize, None::<char>);
     let (mut escaped, mut alias, mut sigil, mut before) = (false, false, false, ' ');
     for c in text.chars() {
@@ -147,10 +148,7 @@ pub fn check_side(w: u64, h: u64) -> Result<(), String> {
 /// An image's width and height from its header alone (the pixels are not read).
 pub fn image_dimensions(path: &Path, what: &str) -> Result<(u32, u32), String> {
     let fail = |e: String| format!("{}: cannot read the {what} ({e})", path.display());
-    let len = std::fs::metadata(path)
-        .map_err(|e| fail(e.to_string()))?
-        .len();
-    regular(path, what)?;
+    let len = regular(path, what)?;
     if len > MAX_IMAGE_BYTES {
         return Err(fail(format!(
             "it is {len} bytes; at most {MAX_IMAGE_BYTES} are read"
@@ -178,18 +176,10 @@ pub fn open_image(path: &Path, what: &str) -> Result<image::DynamicImage, String
             e.split_whitespace().collect::<Vec<_>>().join(" ")
         )
     };
-    let (w, h) = image_dimensions(path, what)?;
-    let open = || {
-        image::ImageReader::open(path)
-            .and_then(|r| r.with_guessed_format())
-            .map_err(|e| fail(e.to_string()))
-    };
-    if open()?.format() == Some(image::ImageFormat::Jpeg) && !ends_with_eoi(path) {
-        return Err(fail(
-            "the JPEG is truncated: it has no end-of-image marker".into(),
-        ));
-    }
-    let mut reader = open()?;
+    let (w, h) = check_image(path, what)?;
+    let mut reader = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| fail(e.to_string()))?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);

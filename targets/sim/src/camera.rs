@@ -24,6 +24,8 @@ pub const FRAME_CAPACITY: usize = vinepilot_core::config::BATCH_CAPACITY;
 /// The camera: a detector, and the hal source its frames go through.
 pub struct Camera<'d> {
     detector: &'d mut dyn Detector,
+    /// True while a camera-loss fault blinds it: frames without depth, the detector not run.
+    blind: bool,
     feed: FaultyObservations<Scripted<FRAME_CAPACITY>>,
     batch: Vec<Observation>,
     /// Observations lost because a frame held more than [`FRAME_CAPACITY`].
@@ -38,8 +40,6 @@ pub struct Shot<'b> {
     pub batch: &'b [Observation],
     /// The frame had valid depth.
     pub depth_ok: bool,
-    /// Observations the frame held beyond [`FRAME_CAPACITY`] (lost).
-    pub overflowed: u32,
 }
 
 impl<'d> Camera<'d> {
@@ -47,6 +47,7 @@ impl<'d> Camera<'d> {
     pub fn new(detector: &'d mut dyn Detector, faults: &ObservationFaults, seed: u64) -> Self {
         Self {
             detector,
+            blind: false,
             feed: FaultyObservations::new(Scripted::new(), faults.plan(), seed),
             batch: Vec::new(),
             overflowed: 0,
@@ -56,12 +57,16 @@ impl<'d> Camera<'d> {
 
     /// Blinds the camera (a camera-loss fault) or gives it back.
     pub fn set_blind(&mut self, blind: bool) {
-        self.detector.set_blind(blind);
+        self.blind = blind;
     }
 
     /// Takes the frame at `t` of a robot truly at `truth` that believes it is at `odom`.
     pub fn capture(&mut self, t: Instant, truth: SimPose, odom: Pose2, rng: &mut Rng) -> Shot<'_> {
-        let frame = self.detector.frame(t, truth, odom, rng);
+        let frame = if self.blind {
+            crate::detector::Frame::empty(false)
+        } else {
+            self.detector.frame(t, truth, odom, rng)
+        };
         let mut lost = 0u32;
         for o in frame.observations {
             if self.feed.inner_mut().push(o).is_err() {
@@ -80,7 +85,6 @@ impl<'d> Camera<'d> {
         Shot {
             batch: &self.batch,
             depth_ok: frame.depth_ok,
-            overflowed: lost,
         }
     }
 

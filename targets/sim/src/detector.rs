@@ -57,8 +57,6 @@ impl Frame {
 /// A source of trunk observations for the simulator: the [`Oracle`] or the rendered-image
 /// detector ([`super::rendered::Rendered`]).
 pub trait Detector {
-    /// Blinds the camera (a camera-loss fault) or gives it back.
-    fn set_blind(&mut self, blind: bool);
     /// The detections of one frame taken at `t` by a robot truly at `truth_pose` that believes
     /// it is at `odom_pose`.
     fn frame(
@@ -80,8 +78,6 @@ pub struct Oracle<'a> {
     pub model: &'a RobotModel,
     /// The core's depth configuration.
     pub depth: &'a DepthConfig,
-    /// True while a camera-loss fault blinds the camera.
-    pub blind: bool,
     mount: Transform,
 }
 
@@ -98,7 +94,6 @@ impl<'a> Oracle<'a> {
             camera,
             model,
             depth,
-            blind: false,
             mount: model.mount(),
         }
     }
@@ -174,10 +169,6 @@ impl<'a> Oracle<'a> {
 }
 
 impl Detector for Oracle<'_> {
-    fn set_blind(&mut self, blind: bool) {
-        self.blind = blind;
-    }
-
     fn frame(
         &mut self,
         t: Instant,
@@ -185,10 +176,7 @@ impl Detector for Oracle<'_> {
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
-        let mut f = Frame::empty(!self.blind);
-        if self.blind {
-            return f;
-        }
+        let mut f = Frame::empty(true);
         // The camera's pose in `odom` (as the robot believes it), once for the whole frame.
         let Ok(cam_pose) = CameraPose::new(&self.mount, odom) else {
             return f;

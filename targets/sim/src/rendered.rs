@@ -68,7 +68,6 @@ pub struct Rendered<'a> {
     renderer: Renderer,
     detector: Box<dyn TrunkDetector>,
     look: Look,
-    blind: bool,
     /// What the segmenter found so far.
     pub stats: RenderStats,
 }
@@ -99,7 +98,6 @@ impl<'a> Rendered<'a> {
                 texture_seed: seed,
                 ..Look::default()
             },
-            blind: false,
             stats: RenderStats::default(),
         })
     }
@@ -118,10 +116,6 @@ impl<'a> Rendered<'a> {
 }
 
 impl Detector for Rendered<'_> {
-    fn set_blind(&mut self, blind: bool) {
-        self.blind = blind;
-    }
-
     fn frame(
         &mut self,
         t: Instant,
@@ -129,10 +123,7 @@ impl Detector for Rendered<'_> {
         odom: Pose2,
         rng: &mut Rng,
     ) -> Frame {
-        let mut f = Frame::empty(!self.blind);
-        if self.blind {
-            return f;
-        }
+        let mut f = Frame::empty(true);
         let sensor = DepthModel {
             range_m: self.camera.range_m,
             noise_m: self.camera.depth_noise_m,

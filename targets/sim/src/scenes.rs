@@ -103,6 +103,16 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
     )
 }
 
+/// The files of scene `i` in a set's folder: the RGB, the mask and the depth.
+pub fn file_names(i: u64) -> [String; 3] {
+    let stem = format!("scene-{i:05}");
+    [
+        format!("{stem}.jpg"),
+        format!("{stem}_mask.png"),
+        format!("{stem}_depth.png"),
+    ]
+}
+
 /// Writes scenes `0..count` of the set with `seed` into `dir`: `scene-NNNNN.jpg` (RGB, quality
 /// 92), `scene-NNNNN_mask.png` (0 / 255) and `scene-NNNNN_depth.png` (16-bit, millimetres,
 /// 0 = no return): the layout `vinepilot seg-eval` and `tools/train/train.py` read.
@@ -111,24 +121,19 @@ pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Resul
     for i in 0..count {
         let img = scene(seed, i, opt);
         let (w, h) = (img.width, img.height);
-        let stem = dir.join(format!("scene-{i:05}"));
-        let save = |r: image::ImageResult<()>, what: &str| {
-            r.map_err(|e| format!("{}{what}: cannot write ({e})", stem.display()))
+        let [jpg_path, mask_path, depth_path] = file_names(i).map(|n| dir.join(n));
+        let save = |r: image::ImageResult<()>, p: &Path| {
+            r.map_err(|e| format!("{}: cannot write ({e})", p.display()))
         };
         let rgb = image::RgbImage::from_raw(w, h, img.rgb).ok_or("RGB buffer size")?;
-        let mut jpg = std::fs::File::create(stem.with_extension("jpg"))
-            .map_err(|e| format!("{}.jpg: cannot create ({e})", stem.display()))?;
+        let mut jpg = std::fs::File::create(&jpg_path)
+            .map_err(|e| format!("{}: cannot create ({e})", jpg_path.display()))?;
         save(
             image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpg, 92).encode_image(&rgb),
-            ".jpg",
+            &jpg_path,
         )?;
         let mask = image::GrayImage::from_raw(w, h, img.mask).ok_or("mask buffer size")?;
-        let name = |suffix: &str| {
-            let mut p = stem.clone().into_os_string();
-            p.push(suffix);
-            std::path::PathBuf::from(p)
-        };
-        save(mask.save(name("_mask.png")), "_mask.png")?;
+        save(mask.save(&mask_path), &mask_path)?;
         let mm: Vec<u16> = img
             .depth
             .iter()
@@ -136,7 +141,7 @@ pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Resul
             .collect();
         let depth = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, mm)
             .ok_or("depth buffer size")?;
-        save(depth.save(name("_depth.png")), "_depth.png")?;
+        save(depth.save(&depth_path), &depth_path)?;
     }
     Ok(())
 }

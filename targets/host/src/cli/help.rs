@@ -26,7 +26,7 @@ fn images() -> String {
 /// `vinepilot sim --help`.
 pub fn sim() -> String {
     with(format!(
-        "Limits (docs/limits.md): scenario files up to {kib} KiB; up to {aisles} aisles of {vines} vines, {objects} placed objects within ±{coord} m, {faults} faults; {time} s of simulated time a trial; {trials} trials; a run's planned work at most {of:e} object-frames (oracle) or {pf:e} pixel-frames (render); 256 threads.",
+        "Limits (docs/limits.md): scenario files up to {kib} KiB; up to {aisles} aisles of {vines} vines, {objects} placed objects within ±{coord} m, {faults} faults; {time} s of simulated time a trial; {trials} trials; a run's planned work at most {of:e} object-frames (oracle) or {pf:e} pixel-frames (render); {threads} threads.",
         kib = world::MAX_SCENARIO_BYTES >> 10,
         aisles = world::MAX_AISLES,
         vines = world::MAX_VINES_PER_ROW,
@@ -37,6 +37,7 @@ pub fn sim() -> String {
         trials = world::MAX_TRIALS,
         of = world::MAX_OBJECT_FRAMES,
         pf = world::MAX_PIXEL_FRAMES,
+        threads = super::sim::MAX_THREADS,
     ))
 }
 
@@ -55,12 +56,20 @@ pub fn replay() -> String {
 
 /// `vinepilot render-scenes --help`.
 pub fn render_scenes() -> String {
-    with("Limits (docs/limits.md): up to 100000 scenes of 64 to 1280 pixels wide.".into())
+    let (lo, hi) = super::render_scenes::WIDTH_PX;
+    with(format!(
+        "Limits (docs/limits.md): up to {} scenes of {lo} to {hi} pixels wide.",
+        super::render_scenes::MAX_SCENES
+    ))
 }
 
 /// `vinepilot demo --help`.
 pub fn demo() -> String {
-    with("Limits (docs/limits.md): 1 to 30 vines a side, 1 to 100 frames a vine.".into())
+    with(format!(
+        "Limits (docs/limits.md): 1 to {} vines a side, 1 to {} frames a vine.",
+        super::demo::MAX_VINES,
+        super::demo::MAX_FRAMES
+    ))
 }
 
 /// The other subcommands.

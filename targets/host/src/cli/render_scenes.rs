@@ -6,6 +6,11 @@ use super::paths::Paths;
 use super::values::share;
 use std::path::PathBuf;
 
+/// Most scenes one run renders.
+pub const MAX_SCENES: u64 = 100_000;
+/// The scenes' width range, pixels (the simulator's rendered width).
+pub const WIDTH_PX: (u32, u32) = vinepilot_sim::scenario::limits::RENDER_WIDTH_PX;
+
 /// The flags of `vinepilot render-scenes`.
 #[derive(clap::Args, Debug)]
 pub struct RenderScenesArgs {
@@ -17,13 +22,13 @@ pub struct RenderScenesArgs {
     #[arg(long)]
     force: bool,
     /// Number of scenes, 1–100000.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=MAX_SCENES))]
     count: u64,
     /// Seed of the set (scene i is a pure function of seed and i).
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Image width, pixels (the height keeps the camera's aspect).
-    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(64..=1280))]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(WIDTH_PX.0 as i64..=WIDTH_PX.1 as i64))]
     width: u32,
     /// Share of scenes with fog, 0–1.
     #[arg(long, default_value_t = 0.25, value_parser = share)]
@@ -33,12 +38,7 @@ pub struct RenderScenesArgs {
 /// Runs `vinepilot render-scenes`.
 pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
     let names: Vec<std::ffi::OsString> = (0..a.count)
-        .flat_map(|i| {
-            ["jpg", "_mask.png", "_depth.png"].map(|s| {
-                let sep = if s == "jpg" { "." } else { "" };
-                format!("scene-{i:05}{sep}{s}").into()
-            })
-        })
+        .flat_map(|i| vinepilot_sim::scenes::file_names(i).map(Into::into))
         .collect();
     let mut paths = Paths::new("render-scenes", a.force);
     paths.out_dir(&a.out, &names)?;

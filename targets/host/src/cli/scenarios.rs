@@ -34,14 +34,11 @@ pub fn run(a: &ScenariosArgs) -> Result<(), CliError> {
             Ok(())
         }
         Some(ScenariosAction::Show { name }) => {
-            let (_, text) = scenario::BUILT_IN
-                .iter()
-                .find(|(n, _)| n == name)
-                .ok_or_else(|| {
-                    usage(format!(
-                        "no built-in scenario `{name}`; `vinepilot scenarios` lists them"
-                    ))
-                })?;
+            let text = scenario::built_in(name).ok_or_else(|| {
+                usage(format!(
+                    "no built-in scenario `{name}`; `vinepilot scenarios` lists them"
+                ))
+            })?;
             super::out::text(text)?;
             Ok(())
         }

@@ -9,6 +9,9 @@ use crate::{report, run};
 use std::path::PathBuf;
 use vinepilot_sim::scenario;
 
+/// Most worker threads of a run.
+pub const MAX_THREADS: u16 = 256;
+
 /// The flags of `vinepilot sim`.
 #[derive(clap::Args, Debug)]
 pub struct SimArgs {
@@ -38,7 +41,7 @@ pub struct SimArgs {
     #[arg(long)]
     force: bool,
     /// Worker threads, 0–256 (0 = one per core). The report is identical for any count.
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=MAX_THREADS as i64))]
     threads: u16,
     /// Leave wall-clock timing out of report.json (then the file is a pure function of
     /// scenario, method and seed).
@@ -72,10 +75,7 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
         }
     };
     let mut paths = Paths::new("sim", a.force);
-    if !scenario::BUILT_IN
-        .iter()
-        .any(|(n, _)| Some(*n) == a.scenario.to_str())
-    {
+    if a.scenario.to_str().and_then(scenario::built_in).is_none() {
         paths.input("--scenario", std::path::Path::new(&a.scenario))?;
     }
     if a.compare {
@@ -95,7 +95,7 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
             scenario: &sc,
             method: p.name(),
             config: p.config(),
-            trials: a.trials.unwrap_or(sc.trials),
+            trials,
             seed: a.seed.unwrap_or(sc.seed),
             threads: usize::from(a.threads),
             timing: !a.no_timing,

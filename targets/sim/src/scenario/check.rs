@@ -23,28 +23,6 @@ pub(super) fn schema_1<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error>
     }
 }
 
-pub(super) fn render_width<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    let v = u32::deserialize(d)?;
-    if (64..=1280).contains(&v) {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be 64 to 1280 pixels, got {v}"
-        )))
-    }
-}
-
-pub(super) fn probability<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if (0.0..=1.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be a probability in 0..1, got {v}"
-        )))
-    }
-}
-
 pub(super) fn bend<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     let v = f64::deserialize(d)?;
     if v.is_finite() && v.abs() < 1.0 {
@@ -52,17 +30,6 @@ pub(super) fn bend<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     } else {
         Err(D::Error::custom(format!(
             "must be in (-1, 1) radians, got {v}"
-        )))
-    }
-}
-
-pub(super) fn short_duration<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if (0.0..=60.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "must be 0 to 60 seconds, got {v}"
         )))
     }
 }

@@ -2,8 +2,8 @@
 //! and tasks, odometry jumps and slips, an e-stop) and random sensor faults (`[sensor_faults]`:
 //! dropped, delayed, stale and NaN observations and poses, applied by hal's seeded injectors).
 
-use super::check::{one_f64, one_u32, probability, short_duration};
-use super::limits;
+use super::check::{one_f64, one_u32};
+use super::limits::{self, probability, short_duration};
 use serde::{Deserialize, Serialize};
 use vinepilot_core::Duration;
 use vinepilot_hal::fault::FaultPlan;

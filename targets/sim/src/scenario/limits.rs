@@ -21,6 +21,8 @@ pub const MAX_OBJECTS: usize = 20_000;
 pub const MAX_FAULTS: usize = 1_000;
 /// Farthest an object may stand from the world's origin along either axis, metres.
 pub const MAX_COORDINATE_M: f64 = 10_000.0;
+/// Narrowest and widest rendered image (`render_width_px`, `render-scenes --width`), pixels.
+pub const RENDER_WIDTH_PX: (u32, u32) = (64, 1280);
 /// Longest simulated time of a trial, seconds (two hours).
 pub const MAX_TIME_S: f64 = 7_200.0;
 
@@ -78,6 +80,8 @@ macro_rules! count {
     };
 }
 
+real!(probability, 0.0, 1.0, "(a probability)");
+real!(short_duration, 0.0, 60.0, "seconds");
 real!(spacing, 0.2, 10.0, "metres");
 real!(row_spacing, 1.0, 20.0, "metres");
 real!(jitter, 0.0, 0.5, "metres");
@@ -96,6 +100,7 @@ real!(turn, -std::f64::consts::PI, std::f64::consts::PI, "radians");
 real!(heading_drift_value, 0.0, 0.1, "radians per metre");
 real!(scale_drift_value, 0.0, 0.5, "(a fraction)");
 real!(fault_s_value, 0.0, 3_600.0, "seconds");
+count!(render_width, RENDER_WIDTH_PX.0, RENDER_WIDTH_PX.1, "pixels");
 count!(aisles, 1, MAX_AISLES, "aisles");
 count!(vines, 1, MAX_VINES_PER_ROW, "vines");
 count!(posts_every, 0, MAX_VINES_PER_ROW, "vines (0 = no posts)");

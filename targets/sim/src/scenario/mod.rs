@@ -66,6 +66,11 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("drift", include_str!("../../scenarios/drift.toml")),
 ];
 
+/// The TOML text of the built-in scenario `name`, if there is one.
+pub fn built_in(name: &str) -> Option<&'static str> {
+    BUILT_IN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
 /// The scenario `vinepilot sim` runs without `--scenario`.
 pub const DEFAULT: &str = "field-row";
 
@@ -175,24 +180,6 @@ fn read_bounded(path: &std::path::Path) -> std::io::Result<String> {
     Ok(text)
 }
 
-/// `m` with every word longer than 60 characters cut to its first 40 and last 10 (a TOML
-/// error quotes the offending key or value, which may be megabytes long).
-fn shorten(m: &str) -> String {
-    m.split(' ')
-        .map(|w| {
-            let n = w.chars().count();
-            if n <= 60 {
-                w.to_string()
-            } else {
-                let head: String = w.chars().take(40).collect();
-                let tail: String = w.chars().skip(n - 10).collect();
-                format!("{head}…({n} characters)…{tail}")
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 /// The key a value at byte `at` is written for (`spacing_m = -0.8`, or `y_m` in an inline
 /// table), if the text before it on its line is `KEY =`.
 fn key_before(text: &str, at: usize) -> Option<&str> {
@@ -225,7 +212,8 @@ impl Scenario {
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let s = toml::from_str::<Scenario>(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
-            let message = shorten(&e.message().trim().replace('\n', " "));
+            // One line; the command line bounds its length (`one_line` in the host).
+            let message = e.message().trim().replace('\n', " ");
             // A value's check does not know its key: name it from the text before the value.
             let key = e.span().and_then(|s| key_before(text, s.start));
             ScenarioError {
@@ -318,10 +306,7 @@ impl Scenario {
 
     /// A built-in scenario by name, or a file by path (any bytes: a path need not be UTF-8).
     pub fn load_os(name_or_path: &std::ffi::OsStr) -> Result<Scenario, ScenarioError> {
-        if let Some((name, text)) = BUILT_IN
-            .iter()
-            .find(|(n, _)| Some(*n) == name_or_path.to_str())
-        {
+        if let Some((name, text)) = name_or_path.to_str().and_then(|n| Some((n, built_in(n)?))) {
             return Scenario::parse(text, &format!("{name}.toml"));
         }
         let path = std::path::Path::new(name_or_path);

@@ -2,8 +2,8 @@
 //! detector, the task, and the odometry drift (`docs/scenarios.md` has every field's unit and
 //! default).
 
-use super::check::{bend, probability, render_width};
-use super::limits;
+use super::check::bend;
+use super::limits::{self, probability, render_width};
 use serde::{Deserialize, Serialize};
 
 /// Which robot the scenario simulates (`docs/scenarios.md`, "Robots").

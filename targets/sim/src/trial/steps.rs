@@ -146,7 +146,9 @@ impl<'a, 'r> Run<'a, 'r> {
     /// (after all the commands of the step) as the goal's or the task's failure.
     pub(super) fn act(&mut self) {
         let mut refused = Vec::new();
-        for c in std::mem::take(&mut self.cmds) {
+        // Drained, not dropped: the buffer keeps its capacity from step to step.
+        let mut cmds = std::mem::take(&mut self.cmds);
+        for c in cmds.drain(..) {
             let heard = match c {
                 Command::GoTo(g) => {
                     let w = self.body.inner();
@@ -175,6 +177,7 @@ impl<'a, 'r> Run<'a, 'r> {
             self.out.reasons.extend(heard.reason);
             refused.extend(heard.event);
         }
+        self.cmds = cmds;
         for e in refused {
             self.feed(&e);
         }
