@@ -73,14 +73,20 @@ impl<'d> Camera<'d> {
                 lost = lost.saturating_add(1);
             }
         }
-        self.overflowed = self.overflowed.saturating_add(lost);
-        if lost > 0 {
-            self.frames_over = self.frames_over.saturating_add(1);
-        }
         self.batch.clear();
         // The queue's error type is `Infallible`; the loop ends when nothing more is due.
         while let Ok(Some(o)) = self.feed.poll(t) {
             self.batch.push(o);
+        }
+        // The cap is on what leaves the camera: delayed observations that come due join the
+        // frame's own, and the batch must still fit one wire event.
+        if self.batch.len() > FRAME_CAPACITY {
+            lost = lost.saturating_add((self.batch.len() - FRAME_CAPACITY) as u32);
+            self.batch.truncate(FRAME_CAPACITY);
+        }
+        self.overflowed = self.overflowed.saturating_add(lost);
+        if lost > 0 {
+            self.frames_over = self.frames_over.saturating_add(1);
         }
         Shot {
             batch: &self.batch,

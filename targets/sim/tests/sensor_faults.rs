@@ -122,3 +122,39 @@ fn impossible_sensor_faults_are_refused_where_they_are_written() {
     .unwrap_err();
     assert!(e.message.contains("unknown field `delay`"), "{e}");
 }
+
+/// Records the largest observation batch the navigator is fed.
+struct Largest(usize);
+
+impl vinepilot_sim::EventSink for Largest {
+    fn event(&mut self, _: vinepilot_core::Instant, e: &vinepilot_core::mission::Event<'_>) {
+        if let vinepilot_core::mission::Event::Observations { batch, .. } = e {
+            self.0 = self.0.max(batch.len());
+        }
+    }
+    fn commands(&mut self, _: &[vinepilot_core::mission::Command]) {}
+}
+
+#[test]
+fn a_dense_frame_with_delayed_observations_still_fits_one_wire_batch() {
+    let text = "schema = 1\nname = \"dense\"\nrobot = \"hyqreal\"\nmax_time_s = 60\n\
+        [world]\nvines_per_row = 100\nspacing_m = 0.2\njitter_m = 0.01\n\
+        [camera]\nrange_m = 10\nfalse_positives_per_frame = 20\nmiss_prob = 0\n\
+        [sensor_faults.camera]\ndelay = 0.5\ndelay_s = 0.4\n";
+    let s = Scenario::parse(text, "dense.toml").unwrap_or_else(|e| panic!("{e}"));
+    let cfg = config_for(&s, Config::robust());
+    let mut largest = Largest(0);
+    let t = vinepilot_sim::run_trial_recorded(&s, &cfg, 3, None, Some(&mut largest)).unwrap();
+    let cap = vinepilot_core::config::BATCH_CAPACITY;
+    assert_eq!(
+        largest.0, cap,
+        "the densest frames are cut to the wire's batch"
+    );
+    assert!(
+        t.reasons
+            .iter()
+            .any(|r| r.contains("observations beyond were lost")),
+        "the cut is reported: {:?}",
+        t.reasons.last()
+    );
+}
