@@ -10,8 +10,9 @@ One command, reproducible (fixed seeds, deterministic CPU kernels):
 (the shipped model's exact options are in `targets/perception/models/README.md`, the model card).
 
 Trains on the real `train` split plus synthetic vineyard scenes rendered by vinepilot's own
-renderer (`vinepilot render-scenes`: posts, wires, drip pipe, canopy, cast shadows, fog, motion
-blur, exposure changes; made on first use with `cargo run`, seed 11, into `--synthetic`), picks
+renderer (`vinepilot render-scenes --kind lab`: posts, wires, drip pipe, canopy, cast shadows,
+fog, motion blur, exposure changes; made on first use with `cargo run`, seed 11, into
+`--synthetic`), picks
 the epoch with the best IoU on the real `valid` split, and reports the figures on `test` (never
 used for training or selection). With `--fit-on train+valid` it trains the variant chosen that
 way again on `train` + `valid` and keeps the last epoch (the shipped model). Writes:
@@ -60,7 +61,7 @@ def render_scenes(folder, count, seed):
     # --force: the folder is this script's own cache (a cache from before vinepilot marked its
     # output folders has no mark).
     cmd = ["cargo", "run", "--quiet", "-p", "vinepilot", "--", "render-scenes", "--out", folder,
-           "--count", str(count), "--seed", str(seed), "--force"]
+           "--count", str(count), "--seed", str(seed), "--kind", "lab", "--force"]
     print("rendering synthetic scenes:", " ".join(cmd))
     subprocess.run(cmd, cwd=root, check=True)
 

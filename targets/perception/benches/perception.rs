@@ -37,6 +37,13 @@ fn frame(c: &mut Criterion) {
         Some(p) => OnnxSegmenter::from_path(std::path::Path::new(&p)).unwrap(),
         None => OnnxSegmenter::shipped().unwrap(),
     };
+    // VINEPILOT_BENCH_SIDE=px sets the working resolution's long side instead of the default.
+    if let Some(side) = std::env::var("VINEPILOT_BENCH_SIDE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        m.max_side = side;
+    }
     let cfg = Config::robust().depth;
     let img = Rgb {
         width: w,
@@ -48,9 +55,9 @@ fn frame(c: &mut Criterion) {
     });
     // The parts: the network alone at the working resolution, and the whole segmentation
     // (resize, network, scores back at 640x480).
-    let (ww, wh) = (256u32, 192u32);
+    let (ww, wh) = m.working_size(w, h);
     let chw = vinepilot_perception::onnx::to_chw(&img, ww, wh);
-    c.bench_function("trunk_model_256x192", |b| {
+    c.bench_function(&format!("trunk_model_{ww}x{wh}"), |b| {
         b.iter(|| black_box(m.infer(&chw, ww, wh).unwrap().1))
     });
     let mut scores = vec![0u8; (w * h) as usize];

@@ -321,39 +321,49 @@ pub fn write_trunks(
     width: u32,
     height: u32,
     trunks: &[TrunkPoint],
+    posts: &[TrunkPoint],
 ) -> Result<(), String> {
     let doc = serde_json::json!({
-        "schema": "vinepilot.trunks.v1",
+        "schema": "vinepilot.trunks.v2",
         "detector": detector,
         "width": width,
         "height": height,
         "frame": "camera_optical",
         "trunks": trunks,
+        "posts": posts,
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())? + "\n";
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Writes an overlay PNG: the RGB image, trunk pixels tinted green, each trunk's reference
-/// pixel marked with a white cross.
+/// Writes an overlay PNG: the RGB image, trunk pixels tinted green and post pixels tinted
+/// orange, each trunk's reference pixel marked with a white cross and each post's with an
+/// orange one. `post_scores` and `posts` may be empty.
 pub fn write_overlay(
     path: &Path,
     rgb: &RgbFile,
     scores: &[u8],
     trunks: &[TrunkPoint],
+    post_scores: &[u8],
+    posts: &[TrunkPoint],
 ) -> Result<(), String> {
     let mut img = image::RgbImage::from_raw(rgb.width, rgb.height, rgb.data.clone())
         .ok_or("RGB buffer size")?;
-    for (p, s) in img.pixels_mut().zip(scores) {
+    for (k, (p, s)) in img.pixels_mut().zip(scores).enumerate() {
         if *s >= 128 {
             p.0 = [p.0[0] / 2, p.0[1] / 2 + 127, p.0[2] / 2];
+        } else if post_scores.get(k).is_some_and(|&q| q >= 128) {
+            p.0 = [p.0[0] / 2 + 127, p.0[1] / 2 + 60, p.0[2] / 4];
         }
     }
-    for t in trunks {
-        for d in -6i64..=6 {
-            for (x, y) in [(t.u as i64 + d, t.v as i64), (t.u as i64, t.v as i64 + d)] {
-                if x >= 0 && y >= 0 && (x as u32) < rgb.width && (y as u32) < rgb.height {
-                    img.put_pixel(x as u32, y as u32, image::Rgb([255, 255, 255]));
+    let (w, h) = (rgb.width, rgb.height);
+    for (points, colour) in [(trunks, [255, 255, 255]), (posts, [255, 140, 0])] {
+        for t in points {
+            for d in -6i64..=6 {
+                for (x, y) in [(t.u as i64 + d, t.v as i64), (t.u as i64, t.v as i64 + d)] {
+                    if x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < h {
+                        img.put_pixel(x as u32, y as u32, image::Rgb(colour));
+                    }
                 }
             }
         }

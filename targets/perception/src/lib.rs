@@ -12,6 +12,7 @@
 //! [`yolo::YoloSeg`] (Ultralytics YOLOv8-seg exports, e.g. trained on Roboflow) and
 //! [`colour::ColourSegmenter`] (the lab's red balls, HSV thresholds).
 
+pub mod classes;
 pub mod colour;
 pub mod eval;
 pub mod io;
@@ -36,6 +37,18 @@ pub trait Segmenter {
     /// Writes each pixel's trunk score (0 = background … 255 = trunk) into `out`
     /// (`width·height` long).
     fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String>;
+    /// Writes each pixel's trunk score into `trunk` and its trellis-post score into `post`
+    /// (both 0–255, `width·height` long). A segmenter without a post class (the default)
+    /// scores no post.
+    fn segment_classes(
+        &mut self,
+        rgb: &Rgb<'_>,
+        trunk: &mut [u8],
+        post: &mut [u8],
+    ) -> Result<(), String> {
+        post.fill(0);
+        self.segment(rgb, trunk)
+    }
 }
 
 /// A [`Segmenter`] as a frame-level [`TrunkDetector`]: [`find_trunks`] on its scores.
@@ -60,7 +73,9 @@ impl<S: Segmenter> TrunkDetector for Pipeline<S> {
 
 /// Finds the trunks of one frame: `detector` on `rgb`, instances (split by depth where two
 /// trunks touch, [`split::by_depth`]), robust depth, deprojection. Returns the trunks and the
-/// score map (for overlays). Instances without valid depth are left out.
+/// score map (for overlays). Instances without valid depth are left out. Trellis posts (a
+/// segmenter's post class) are never trunks: they give no trunk point here, and
+/// [`find_objects`] lists them apart.
 pub fn find_trunks(
     detector: &mut dyn Segmenter,
     rgb: &Rgb<'_>,
@@ -68,6 +83,48 @@ pub fn find_trunks(
     camera: &Intrinsics,
     cfg: &DepthConfig,
 ) -> Result<(Vec<TrunkPoint>, Vec<u8>), String> {
+    check_sizes(rgb, depth, camera)?;
+    let mut scores = vec![0u8; (rgb.width * rgb.height) as usize];
+    detector.segment(rgb, &mut scores)?;
+    let trunks = points(&scores, depth, camera, cfg)?;
+    Ok((trunks, scores))
+}
+
+/// What [`find_objects`] found in one frame.
+pub struct Objects {
+    /// The trunks, as [`find_trunks`] gives them.
+    pub trunks: Vec<TrunkPoint>,
+    /// The trellis posts (instances of the post class), measured the same way; never
+    /// observations for the navigator.
+    pub posts: Vec<TrunkPoint>,
+    /// Each pixel's trunk score, 0–255.
+    pub trunk_scores: Vec<u8>,
+    /// Each pixel's post score, 0–255 (all 0 for a segmenter without a post class).
+    pub post_scores: Vec<u8>,
+}
+
+/// The trunks and the trellis posts of one frame (`vinepilot detect`): both classes of the
+/// segmenter, each split into instances and measured as in [`find_trunks`].
+pub fn find_objects(
+    detector: &mut dyn Segmenter,
+    rgb: &Rgb<'_>,
+    depth: &DepthImage<'_>,
+    camera: &Intrinsics,
+    cfg: &DepthConfig,
+) -> Result<Objects, String> {
+    check_sizes(rgb, depth, camera)?;
+    let n = (rgb.width * rgb.height) as usize;
+    let (mut trunk_scores, mut post_scores) = (vec![0u8; n], vec![0u8; n]);
+    detector.segment_classes(rgb, &mut trunk_scores, &mut post_scores)?;
+    Ok(Objects {
+        trunks: points(&trunk_scores, depth, camera, cfg)?,
+        posts: points(&post_scores, depth, camera, cfg)?,
+        trunk_scores,
+        post_scores,
+    })
+}
+
+fn check_sizes(rgb: &Rgb<'_>, depth: &DepthImage<'_>, camera: &Intrinsics) -> Result<(), String> {
     let (w, h) = (rgb.width, rgb.height);
     if depth.width() != w || depth.height() != h || camera.width() != w || camera.height() != h {
         return Err(format!(
@@ -78,12 +135,21 @@ pub fn find_trunks(
             camera.height()
         ));
     }
-    let n = (w * h) as usize;
-    let mut scores = vec![0u8; n];
-    detector.segment(rgb, &mut scores)?;
+    Ok(())
+}
+
+/// The instances of a score map (score ≥ 128), split by depth, as measured points.
+fn points(
+    scores: &[u8],
+    depth: &DepthImage<'_>,
+    camera: &Intrinsics,
+    cfg: &DepthConfig,
+) -> Result<Vec<TrunkPoint>, String> {
+    let (w, h) = (depth.width(), depth.height());
+    let n = scores.len();
     let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
     let inst = instance::extract(
-        &scores,
+        scores,
         w,
         h,
         128,
@@ -99,7 +165,7 @@ pub fn find_trunks(
             for p in &parts {
                 out.extend(trunk_point(
                     &p.instance,
-                    &scores,
+                    scores,
                     &p.labels,
                     depth,
                     camera,
@@ -108,11 +174,11 @@ pub fn find_trunks(
                     h,
                 ));
             }
-        } else if let Some(t) = trunk_point(i, &scores, &labels, depth, camera, cfg, w, h) {
+        } else if let Some(t) = trunk_point(i, scores, &labels, depth, camera, cfg, w, h) {
             out.push(t);
         }
     }
-    Ok((out, scores))
+    Ok(out)
 }
 
 #[allow(clippy::too_many_arguments)]

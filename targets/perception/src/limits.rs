@@ -15,6 +15,8 @@ pub const MAX_IMAGE_SIDE: u32 = 4096;
 pub const MAX_MODEL_BYTES: u64 = 160 << 20;
 /// Largest camera file read, bytes (a CameraInfo file is a few hundred bytes).
 pub const MAX_CAMERA_BYTES: u64 = 64 << 10;
+/// Largest class map (`seg-eval --classes`), bytes.
+pub const MAX_CLASS_MAP_BYTES: u64 = 64 << 10;
 /// Deepest nesting of lists and maps in a camera file (its own is two deep).
 pub const MAX_CAMERA_NESTING: usize = 16;
 

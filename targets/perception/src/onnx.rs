@@ -1,8 +1,10 @@
 //! The trained trunk segmenter, run with tract-onnx.
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
-//! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 4) and gives `trunk`
-//! [1, 1, H/s, W/s], the trunk probability, s = 2 or 4 (read from the model at load). [`OnnxSegmenter`] keeps one optimised plan per input
+//! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 8) and gives [1, C, H/s, W/s]:
+//! with C = 3 the probabilities of background, trunk and post (the shipped model), with C = 1
+//! the trunk probability alone (earlier models); s = 2 or 4. C and s are read from the model at
+//! load. [`OnnxSegmenter`] keeps one optimised plan per input
 //! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
 //! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
 //! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
@@ -14,6 +16,11 @@ use tract_onnx::prelude::*;
 /// The shipped model (ONNX, opset 17), embedded.
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/trunk-seg.onnx");
 
+/// The default working resolution's long side, pixels: a 640×480 frame runs at 256×192, the
+/// shipped model's (`docs/performance.md`). The three-class model of `tools/train/train3.py`
+/// is trained for 192 (`OnnxSegmenter::max_side`).
+pub const WORKING_MAX_SIDE_PX: u32 = 256;
+
 type Plan = std::sync::Arc<TypedRunnableModel>;
 
 /// A trunk segmentation network.
@@ -24,6 +31,13 @@ pub struct OnnxSegmenter {
     pub max_side: u32,
     /// The output's resolution divisor (2 or 4), read from the model.
     stride: u32,
+    /// Output channels: 3 (background, trunk, post) or 1 (trunk), read from the model.
+    classes: usize,
+}
+
+/// The output channel of the trunk probability, for a model with `classes` channels.
+fn trunk_channel(classes: usize) -> usize {
+    if classes == 3 { 1 } else { 0 }
 }
 
 fn err(what: &str, e: impl std::fmt::Display) -> String {
@@ -51,18 +65,20 @@ impl OnnxSegmenter {
         let (ni, no) = (model.inputs.len(), model.outputs.len());
         if ni != 1 || no != 1 {
             return Err(format!(
-                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 1, H/4, W/4]; it has {ni} inputs and {no} outputs"
+                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 3 or 1, H/4, W/4]; it has {ni} inputs and {no} outputs"
             ));
         }
         let mut s = Self {
             model,
             plans: Vec::new(),
-            max_side: 256,
+            max_side: WORKING_MAX_SIDE_PX,
             stride: 1,
+            classes: 1,
         };
         let probe = s
             .infer(&vec![0.0; 3 * 32 * 32], 32, 32)
             .map_err(|e| format!("{name}: {e}"))?;
+        s.classes = probe.0.len() / (probe.1 * probe.2).max(1);
         s.stride = match (probe.1, probe.2) {
             (16, 16) => 2,
             (8, 8) => 4,
@@ -78,6 +94,33 @@ impl OnnxSegmenter {
     /// The output's resolution divisor (2 or 4).
     pub fn stride(&self) -> u32 {
         self.stride
+    }
+
+    /// Output channels: 3 (background, trunk, post) or 1 (trunk alone).
+    pub fn classes(&self) -> usize {
+        self.classes
+    }
+
+    /// The working resolution for a `w`×`h` frame: at most [`Self::max_side`] on the long
+    /// side, multiples of 8, the aspect kept.
+    pub fn working_size(&self, w: u32, h: u32) -> (u32, u32) {
+        let s = (self.max_side as f32 / w.max(h) as f32).min(1.0);
+        (
+            (((w as f32 * s) as u32) / 8 * 8).max(8),
+            (((h as f32 * s) as u32) / 8 * 8).max(8),
+        )
+    }
+
+    /// The network on `rgb` at the working resolution: the probabilities (channel planes) and
+    /// their height and width.
+    fn run_frame(&mut self, rgb: &Rgb<'_>) -> Result<(Vec<f32>, usize, usize), String> {
+        let (w, h) = (rgb.width, rgb.height);
+        if rgb.data.len() != 3 * (w * h) as usize {
+            return Err("RGB buffer size does not match the image".into());
+        }
+        let (ww, wh) = self.working_size(w, h);
+        let chw = to_chw(rgb, ww, wh);
+        self.infer(&chw, ww, wh)
     }
 
     fn plan(&mut self, w: u32, h: u32) -> Result<&Plan, String> {
@@ -101,7 +144,8 @@ impl OnnxSegmenter {
         Ok(&self.plans.last().expect("just pushed").1)
     }
 
-    /// Runs the network on a CHW float image `w`×`h`; returns (probabilities, out_h, out_w).
+    /// Runs the network on a CHW float image `w`×`h`; returns (probabilities, out_h, out_w):
+    /// the output's channel planes one after another (C·out_h·out_w floats).
     pub fn infer(
         &mut self,
         chw: &[f32],
@@ -127,8 +171,10 @@ impl OnnxSegmenter {
             .to_plain_array_view::<f32>()
             .map_err(|e| err("the output is not float32", e))?;
         let shape = view.shape().to_vec();
-        if shape.len() != 4 || shape[0] != 1 || shape[1] != 1 {
-            return Err(format!("output shape {shape:?}, expected [1, 1, H/s, W/s]"));
+        if shape.len() != 4 || shape[0] != 1 || !(shape[1] == 1 || shape[1] == 3) {
+            return Err(format!(
+                "output shape {shape:?}, expected [1, 3, H/s, W/s] (background, trunk, post) or [1, 1, H/s, W/s] (trunk)"
+            ));
         }
         Ok((view.iter().copied().collect(), shape[2], shape[3]))
     }
@@ -220,19 +266,35 @@ impl Segmenter for OnnxSegmenter {
         "onnx"
     }
     fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String> {
-        let (w, h) = (rgb.width, rgb.height);
-        if rgb.data.len() != 3 * (w * h) as usize || out.len() != (w * h) as usize {
-            return Err("RGB or output buffer size does not match the image".into());
+        let (w, h) = (rgb.width as usize, rgb.height as usize);
+        if out.len() != w * h {
+            return Err("output buffer size does not match the image".into());
         }
-        // Working resolution: at most max_side, multiples of 4, aspect kept.
-        let s = (self.max_side as f32 / w.max(h) as f32).min(1.0);
-        let (ww, wh) = (
-            (((w as f32 * s) as u32) / 4 * 4).max(4),
-            (((h as f32 * s) as u32) / 4 * 4).max(4),
-        );
-        let chw = to_chw(rgb, ww, wh);
-        let (prob, oh, ow) = self.infer(&chw, ww, wh)?;
-        upsample_scores(&prob, ow, oh, w as usize, h as usize, out);
+        let (prob, oh, ow) = self.run_frame(rgb)?;
+        let t = trunk_channel(self.classes) * oh * ow;
+        upsample_scores(&prob[t..t + oh * ow], ow, oh, w, h, out);
+        Ok(())
+    }
+
+    fn segment_classes(
+        &mut self,
+        rgb: &Rgb<'_>,
+        trunk: &mut [u8],
+        post: &mut [u8],
+    ) -> Result<(), String> {
+        let (w, h) = (rgb.width as usize, rgb.height as usize);
+        if trunk.len() != w * h || post.len() != w * h {
+            return Err("output buffer size does not match the image".into());
+        }
+        let (prob, oh, ow) = self.run_frame(rgb)?;
+        let plane = oh * ow;
+        let t = trunk_channel(self.classes) * plane;
+        upsample_scores(&prob[t..t + plane], ow, oh, w, h, trunk);
+        if self.classes == 3 {
+            upsample_scores(&prob[2 * plane..3 * plane], ow, oh, w, h, post);
+        } else {
+            post.fill(0);
+        }
         Ok(())
     }
 }

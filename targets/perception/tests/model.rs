@@ -1,5 +1,5 @@
-//! The shipped trunk model under tract: its output equals the training framework's on the saved
-//! input within 1e-4.
+//! The shipped trunk model under tract: its output (all three classes) equals the training
+//! framework's on the saved input within 1e-4.
 use vinepilot_perception::onnx::OnnxSegmenter;
 
 #[test]
@@ -21,12 +21,26 @@ fn tract_matches_the_training_framework_on_the_saved_input() {
     let (input, want) = floats.split_at(n_in);
     let mut m = OnnxSegmenter::shipped().unwrap();
     let (got, oh, ow) = m.infer(input, w, h).unwrap();
+    let c = m.classes();
     assert_eq!(
-        oh * ow,
+        c * oh * ow,
         want.len(),
         "the saved output is {} floats",
         want.len()
     );
+    assert_eq!(
+        (oh * m.stride() as usize, ow * m.stride() as usize),
+        (h as usize, w as usize)
+    );
+    // A three-class model (background, trunk, post) gives probabilities: each pixel's three
+    // sum to one.
+    let plane = oh * ow;
+    if c == 3 {
+        for k in 0..plane {
+            let sum = got[k] + got[plane + k] + got[2 * plane + k];
+            assert!((sum - 1.0).abs() < 1e-4, "pixel {k}: {sum}");
+        }
+    }
     let worst = got
         .iter()
         .zip(want)

@@ -9,14 +9,16 @@
 //! cylinders, ellipsoids; wires are rasterised as sampled segments. The depth image is the
 //! optical-frame z of the hit, with per-pixel noise growing with z², holes, and no return from
 //! the sky or beyond the range; fog adds holes with the optical depth. The ground-truth trunk
-//! mask (vines and balls) comes out with it, for training data (`vinepilot render-scenes`).
+//! mask (vines and balls) and post mask come out with it, for training data
+//! (`vinepilot render-scenes`). A [`Style`] grows a summer row (dense gapped canopy, cordons,
+//! canes, posts of wood, concrete and steel); [`Look`] sets hard light, glare and the ground's
+//! colours.
 //!
 //! Used by the `render` detector ([`super::rendered`]), which runs the real segmenter on these
 //! images, so a scenario exercises the whole chain from pixels to waypoints.
 
 use super::world::Thing;
 use crate::rng::Rng;
-use crate::scenario::ObjectKind;
 use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::geometry::{Point3, Transform};
 
@@ -37,6 +39,18 @@ pub struct Look {
     pub grass: f64,
     /// Seed of the textures.
     pub texture_seed: u64,
+    /// Share of the light that reaches a surface facing away from the sun, 0–1 (0.45 =
+    /// soft; 0.15 = hard light with deep shadows).
+    pub ambient: f64,
+    /// Share of the light that comes from the sun, on a surface facing it, 0–1 (normally
+    /// 1 − `ambient`).
+    pub direct: f64,
+    /// Glare of the sky toward the sun, 0–1 (a sun low behind the row washes the sky out).
+    pub glare: f64,
+    /// Multipliers of the bare soil's colour (red, green, blue): clay, sand, grey stone.
+    pub soil_tint: [f64; 3],
+    /// Multipliers of the grass's colour (red, green, blue): lush to dry.
+    pub grass_tint: [f64; 3],
 }
 
 impl Default for Look {
@@ -49,6 +63,11 @@ impl Default for Look {
             blur_px: 0,
             grass: 0.3,
             texture_seed: 1,
+            ambient: 0.45,
+            direct: 0.55,
+            glare: 0.0,
+            soil_tint: [1.0; 3],
+            grass_tint: [1.0; 3],
         }
     }
 }
@@ -76,6 +95,8 @@ pub struct Image {
     pub depth: Vec<f32>,
     /// Ground truth: 255 where a trunk (or ball) is seen, else 0.
     pub mask: Vec<u8>,
+    /// Ground truth: 255 where a trellis post is seen, else 0.
+    pub post_mask: Vec<u8>,
 }
 
 /// `cam` scaled to `width` pixels wide (the height keeps the aspect).
@@ -101,16 +122,39 @@ enum Shape {
     Ellipsoid { rx: f64, ry: f64, rz: f64, z: f64 },
 }
 
+/// What a primitive is in the ground-truth masks.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Class {
+    Trunk,
+    Post,
+    Other,
+}
+
 #[derive(Clone, Copy)]
 struct Prim {
     x: f64,
     y: f64,
     shape: Shape,
     albedo: [f64; 3],
-    /// Texture: 0 = bark, 1 = smooth (post, ball), 2 = leaves (with holes).
+    /// Texture: 0 = bark, 1 = smooth (post, ball), 2 = leaves, 3 = wood grain (posts).
     texture: u8,
-    trunk: bool,
+    class: Class,
+    /// Share of the surface that is a gap (leaves), 0–1; 0 = solid.
+    gaps: f64,
     seed: u64,
+}
+
+/// A thin object drawn as a sampled segment over what is behind it: a wire, the drip pipe, a
+/// cordon or a cane.
+#[derive(Clone, Copy)]
+struct Strand {
+    a: [f64; 3],
+    b: [f64; 3],
+    radius_m: f64,
+    colour: [f64; 3],
+    /// Wood (cordons, canes): drawn at its full width, hiding what is behind it in the masks.
+    /// Otherwise (wires, the drip pipe) one pixel a sample, with partial coverage.
+    solid: bool,
 }
 
 fn hash(a: i64, b: i64, seed: u64) -> f64 {
@@ -131,88 +175,6 @@ fn noise(x: f64, y: f64, seed: u64) -> f64 {
     let a = hash(i, j, seed) * (1.0 - sx) + hash(i + 1, j, seed) * sx;
     let b = hash(i, j + 1, seed) * (1.0 - sx) + hash(i + 1, j + 1, seed) * sx;
     a * (1.0 - sy) + b * sy
-}
-
-fn prims(things: &[Thing], seed: u64) -> Vec<Prim> {
-    let mut out = Vec::with_capacity(things.len() * 2);
-    for (i, t) in things.iter().enumerate() {
-        let s = seed ^ (i as u64).wrapping_mul(0x2545_F491_4F6C_DD1D);
-        let h = |k: i64| hash(i as i64, k, seed);
-        let (ct, st) = (t.tangent.cos(), t.tangent.sin());
-        match t.kind {
-            ObjectKind::Vine => {
-                let r = 0.035 + 0.025 * h(1);
-                let (la, lb) = ((h(2) - 0.5) * 0.2, (h(3) - 0.5) * 0.1);
-                let tone = 0.8 + 0.4 * h(4);
-                out.push(Prim {
-                    x: t.x,
-                    y: t.y,
-                    shape: Shape::Cylinder {
-                        r,
-                        h: 1.05 + 0.15 * h(5),
-                        lx: la * ct - lb * st,
-                        ly: la * st + lb * ct,
-                    },
-                    albedo: [0.32 * tone, 0.24 * tone, 0.17 * tone],
-                    texture: 0,
-                    trunk: true,
-                    seed: s,
-                });
-                let (rx, ry) = (0.45 + 0.15 * h(6), 0.28 + 0.1 * h(7));
-                out.push(Prim {
-                    x: t.x + 0.1 * (h(8) - 0.5),
-                    y: t.y,
-                    // Axis-aligned approximation of a canopy along the row's tangent.
-                    shape: Shape::Ellipsoid {
-                        rx: (rx * ct).hypot(ry * st),
-                        ry: (rx * st).hypot(ry * ct),
-                        rz: 0.3 + 0.1 * h(9),
-                        z: 1.45 + 0.1 * h(10),
-                    },
-                    albedo: [0.18, 0.36 + 0.1 * h(11), 0.12],
-                    texture: 2,
-                    trunk: false,
-                    seed: s,
-                });
-            }
-            ObjectKind::Post => {
-                let steel = h(1) < 0.5;
-                out.push(Prim {
-                    x: t.x,
-                    y: t.y,
-                    shape: Shape::Cylinder {
-                        r: if steel { 0.025 } else { 0.04 },
-                        h: 1.9,
-                        lx: 0.0,
-                        ly: 0.0,
-                    },
-                    albedo: if steel {
-                        [0.55, 0.57, 0.6]
-                    } else {
-                        [0.5, 0.44, 0.36]
-                    },
-                    texture: 1,
-                    trunk: false,
-                    seed: s,
-                });
-            }
-            ObjectKind::Ball => out.push(Prim {
-                x: t.x,
-                y: t.y,
-                shape: Shape::Ellipsoid {
-                    rx: 0.1,
-                    ry: 0.1,
-                    rz: 0.1,
-                    z: 0.2,
-                },
-                albedo: [0.8, 0.08, 0.06],
-                texture: 1,
-                trunk: true,
-                seed: s,
-            }),
-        }
-    }
-    out
 }
 
 /// Ray (origin `o`, direction `d`) against `p`: the ray parameter and the unit normal of the hit.
@@ -266,21 +228,29 @@ fn normalise(a: [f64; 3]) -> [f64; 3] {
 /// The renderer for one world.
 pub struct Renderer {
     prims: Vec<Prim>,
-    /// Wire segments: endpoints and radius, metres.
-    wires: Vec<([f64; 3], [f64; 3], f64)>,
+    /// Wires, the drip pipe, cordons and canes.
+    strands: Vec<Strand>,
 }
 
 mod draw;
+mod objects;
 #[cfg(test)]
 mod tests;
 
+pub use objects::Style;
+
 impl Renderer {
-    /// A renderer for `things`; `seed` picks each object's size, lean and colour.
+    /// A renderer for `things` in the lab [`Style`]; `seed` picks each object's size, lean
+    /// and colour.
     pub fn new(things: &[Thing], seed: u64) -> Self {
-        Self {
-            prims: prims(things, seed),
-            wires: draw::wires(things),
-        }
+        Self::styled(things, seed, &Style::default())
+    }
+
+    /// A renderer for `things` grown in `style`.
+    pub fn styled(things: &[Thing], seed: u64, style: &Style) -> Self {
+        let (prims, mut strands) = objects::build(things, seed, style);
+        strands.extend(draw::wires(things));
+        Self { prims, strands }
     }
 
     /// Renders the view of a camera with intrinsics `cam`, mounted by `mount`
@@ -330,14 +300,15 @@ impl Renderer {
             .filter(|p| (p.x - o[0]).hypot(p.y - o[1]) < reach)
             .copied()
             .collect();
-        let wires: Vec<_> = self
-            .wires
+        let strands: Vec<Strand> = self
+            .strands
             .iter()
-            .filter(|(a, b, _)| {
-                (a[0] - o[0]).hypot(a[1] - o[1]) < reach || (b[0] - o[0]).hypot(b[1] - o[1]) < reach
+            .filter(|s| {
+                (s.a[0] - o[0]).hypot(s.a[1] - o[1]) < reach
+                    || (s.b[0] - o[0]).hypot(s.b[1] - o[1]) < reach
             })
             .copied()
             .collect();
-        draw::draw(&frame, &near, &wires, look, depth, rng)
+        draw::draw(&frame, &near, &strands, look, depth, rng)
     }
 }

@@ -4,10 +4,13 @@
 //! Each scene draws a random vineyard (spacing, aisle width, posts, jitter, missing vines), a
 //! random robot (camera and mount of either robot model), a random pose in the first aisle (looking
 //! along the row, or turned toward it for close-ups like the real thumbnails), and a random
-//! [`Look`]: sun, exposure, fog, motion blur, grass. Everything comes from the scene's seed, so
-//! a scene set is reproducible.
+//! [`Look`]: sun, exposure, fog, motion blur, grass, the soil's and grass's colours, soft or hard
+//! light (a sun low behind the row, deep shadows, glare). A share of the scenes is a summer
+//! row ([`Style`]): a dense canopy with gaps, cordons and canes, posts of wood, concrete and
+//! steel of several widths. Everything comes from the scene's seed, so a scene set is
+//! reproducible. Each scene has a trunk mask and a post mask.
 
-use super::render::{DepthModel, Image, Look, Renderer, scaled};
+use super::render::{DepthModel, Image, Look, Renderer, Style, scaled};
 use super::robot::RobotModel;
 use super::world::Truth;
 use crate::rng::Rng;
@@ -22,6 +25,22 @@ pub struct SceneOptions {
     pub width_px: u32,
     /// Share of scenes with fog, 0–1.
     pub fog_share: f64,
+    /// Share of scenes that are a summer row (dense canopy, canes, varied posts), 0–1
+    /// (field scenes only).
+    pub summer_share: f64,
+    /// Field scenes (summer rows, soils and grasses, hard light) or the lab scenes of earlier
+    /// versions (exactly the images the shipped one-class model trained on).
+    pub kind: SceneKind,
+}
+
+/// Which scenes a set holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneKind {
+    /// The lab scenes: sparse canopy, two post kinds, soft light.
+    Lab,
+    /// The field scenes: the lab scenes' draws and, on top, soils and grasses, hard light on a
+    /// third, and summer rows ([`Style`]) on a share.
+    Field,
 }
 
 impl Default for SceneOptions {
@@ -29,6 +48,8 @@ impl Default for SceneOptions {
         Self {
             width_px: 256,
             fog_share: 0.25,
+            summer_share: 0.5,
+            kind: SceneKind::Field,
         }
     }
 }
@@ -43,7 +64,10 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         row_spacing_m: u(&mut rng, 2.0, 3.0),
         jitter_m: u(&mut rng, 0.0, 0.08),
         missing: u(&mut rng, 0.0, 0.15),
-        posts_every: [0, 3, 4, 5, 6][(rng.unit() * 5.0) as usize % 5],
+        posts_every: match opt.kind {
+            SceneKind::Lab => [0, 3, 4, 5, 6][(rng.unit() * 5.0) as usize % 5],
+            SceneKind::Field => [0, 2, 3, 4, 5, 6][(rng.unit() * 6.0) as usize % 6],
+        },
         bend_rad: u(&mut rng, -0.2, 0.2),
         ..World::default()
     };
@@ -87,13 +111,18 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         },
         grass: u(&mut rng, 0.0, 0.8),
         texture_seed: rng.bits(),
+        ..Look::default()
+    };
+    let (look, style) = match opt.kind {
+        SceneKind::Lab => (look, Style::default()),
+        SceneKind::Field => field_look(look, &mut rng, syaw + turn, opt),
     };
     let sensor = DepthModel {
         range_m: 8.0,
         noise_m: 0.005,
         hole_fraction: 0.1,
     };
-    Renderer::new(&truth.things, rng.bits()).render(
+    Renderer::styled(&truth.things, rng.bits(), &style).render(
         &cam,
         &model.mount(),
         pose,
@@ -103,25 +132,95 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
     )
 }
 
-/// The files of scene `i` in a set's folder: the RGB, the mask and the depth.
-pub fn file_names(i: u64) -> [String; 3] {
+/// The field scenes' draws on top of a lab scene's `look`: soil and grass colours, hard light
+/// (the sun often low ahead of the camera's heading `heading`: backlight through the row), and
+/// the row's [`Style`].
+fn field_look(look: Look, rng: &mut Rng, heading: f64, opt: &SceneOptions) -> (Look, Style) {
+    let u = |r: &mut Rng, a: f64, b: f64| a + (b - a) * r.unit();
+    // Soil from grey stone to red clay and pale sand; grass from lush to dry.
+    let soil = u(rng, 0.0, 1.0);
+    let look = Look {
+        soil_tint: [
+            0.85 + 0.35 * soil,
+            0.85 + 0.15 * soil * (1.0 - soil) * 4.0 - 0.1 * soil,
+            1.05 - 0.35 * soil,
+        ],
+        grass_tint: {
+            let dry = u(rng, 0.0, 1.0);
+            [1.0 + 0.9 * dry, 1.0 + 0.15 * dry, 1.0 + 0.3 * dry]
+        },
+        ..look
+    };
+    // Hard light on a third of the scenes: deep shadows, the sun often low behind the row.
+    let look = if rng.unit() < 0.33 {
+        let behind = rng.unit() < 0.6;
+        let ambient = u(rng, 0.12, 0.3);
+        Look {
+            ambient,
+            direct: 1.0 - ambient,
+            glare: u(rng, 0.2, 0.6),
+            sun_azimuth: if behind {
+                heading + u(rng, -0.5, 0.5)
+            } else {
+                look.sun_azimuth
+            },
+            sun_elevation: if behind {
+                u(rng, 0.12, 0.45)
+            } else {
+                look.sun_elevation
+            },
+            exposure: look.exposure * u(rng, 0.9, 1.3),
+            ..look
+        }
+    } else {
+        look
+    };
+    let style = if rng.unit() < opt.summer_share {
+        Style {
+            canopy: u(rng, 0.4, 1.0),
+            leaf_gaps: u(rng, 0.15, 0.45),
+            canes: true,
+            varied_posts: true,
+        }
+    } else {
+        Style {
+            canes: rng.unit() < 0.5,
+            varied_posts: rng.unit() < 0.5,
+            ..Style::default()
+        }
+    };
+    (look, style)
+}
+
+/// The files of scene `i` in a set's folder: the RGB, the trunk mask, the depth and the post
+/// mask.
+pub fn file_names(i: u64) -> [String; 4] {
     let stem = format!("scene-{i:05}");
     [
         format!("{stem}.jpg"),
         format!("{stem}_mask.png"),
         format!("{stem}_depth.png"),
+        format!("{stem}_post.png"),
     ]
 }
 
 /// Writes scenes `0..count` of the set with `seed` into `dir`: `scene-NNNNN.jpg` (RGB, quality
-/// 92), `scene-NNNNN_mask.png` (0 / 255) and `scene-NNNNN_depth.png` (16-bit, millimetres,
-/// 0 = no return): the layout `vinepilot seg-eval` and `tools/train/train.py` read.
-pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Result<(), String> {
+/// 92), `scene-NNNNN_mask.png` (trunks: 0 / 255), `scene-NNNNN_post.png` (posts: 0 / 255) and
+/// `scene-NNNNN_depth.png` (16-bit, millimetres, 0 = no return): the layout
+/// `vinepilot seg-eval` and `tools/train/train.py` read. `progress` is called after each scene
+/// with the number done.
+pub fn write_set(
+    dir: &Path,
+    seed: u64,
+    count: u64,
+    opt: &SceneOptions,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create ({e})", dir.display()))?;
     for i in 0..count {
         let img = scene(seed, i, opt);
         let (w, h) = (img.width, img.height);
-        let [jpg_path, mask_path, depth_path] = file_names(i).map(|n| dir.join(n));
+        let [jpg_path, mask_path, depth_path, post_path] = file_names(i).map(|n| dir.join(n));
         let save = |r: image::ImageResult<()>, p: &Path| {
             r.map_err(|e| format!("{}: cannot write ({e})", p.display()))
         };
@@ -134,6 +233,8 @@ pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Resul
         )?;
         let mask = image::GrayImage::from_raw(w, h, img.mask).ok_or("mask buffer size")?;
         save(mask.save(&mask_path), &mask_path)?;
+        let post = image::GrayImage::from_raw(w, h, img.post_mask).ok_or("post mask size")?;
+        save(post.save(&post_path), &post_path)?;
         let mm: Vec<u16> = img
             .depth
             .iter()
@@ -142,6 +243,7 @@ pub fn write_set(dir: &Path, seed: u64, count: u64, opt: &SceneOptions) -> Resul
         let depth = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, mm)
             .ok_or("depth buffer size")?;
         save(depth.save(&depth_path), &depth_path)?;
+        progress(i + 1);
     }
     Ok(())
 }
@@ -162,5 +264,26 @@ mod tests {
             .map(|i| scene(1, i, &opt).mask.iter().filter(|&&m| m == 255).count())
             .sum();
         assert!(trunk_px > 500, "{trunk_px} trunk pixels in 8 scenes");
+    }
+
+    #[test]
+    fn field_scenes_label_posts_and_lab_scenes_are_the_earlier_ones() {
+        let field = SceneOptions::default();
+        let lab = SceneOptions {
+            kind: SceneKind::Lab,
+            ..field
+        };
+        let post_px: usize = (0..16)
+            .map(|i| {
+                scene(2, i, &field)
+                    .post_mask
+                    .iter()
+                    .filter(|&&m| m == 255)
+                    .count()
+            })
+            .sum();
+        assert!(post_px > 200, "{post_px} post pixels in 16 field scenes");
+        // Field scenes add their draws after the lab scene's, so the two differ.
+        assert_ne!(scene(2, 0, &field).rgb, scene(2, 0, &lab).rgb);
     }
 }

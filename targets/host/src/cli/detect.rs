@@ -1,5 +1,5 @@
-//! `vinepilot detect`: the trunks of one RGB-D frame (perception's `find_trunks` with the
-//! chosen segmenter), written as DIR/trunks.json and DIR/overlay.png.
+//! `vinepilot detect`: the trunks and trellis posts of one RGB-D frame (perception's
+//! `find_objects` with the chosen segmenter), written as DIR/trunks.json and DIR/overlay.png.
 
 use super::error::{CliError, load_model, runtime, usage};
 use super::paths::Paths;
@@ -104,13 +104,31 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
         data: &rgb.data,
     };
     let cfg = Config::robust().depth;
-    let (trunks, scores) =
-        perception::find_trunks(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(runtime)?;
+    let found =
+        perception::find_objects(det.as_mut(), &frame, &dimg, &camera, &cfg).map_err(runtime)?;
+    let (trunks, posts) = (&found.trunks, &found.posts);
     let (tj, ov) = (a.out.join("trunks.json"), a.out.join("overlay.png"));
-    io::write_trunks(&tj, det.name(), rgb.width, rgb.height, &trunks)
-        .and_then(|_| io::write_overlay(&ov, &rgb, &scores, &trunks))
+    io::write_trunks(&tj, det.name(), rgb.width, rgb.height, trunks, posts)
+        .and_then(|_| {
+            io::write_overlay(
+                &ov,
+                &rgb,
+                &found.trunk_scores,
+                trunks,
+                &found.post_scores,
+                posts,
+            )
+        })
         .map_err(runtime)?;
-    for t in &trunks {
+    for t in posts {
+        crate::say!(
+            "post at pixel ({}, {}): depth {:.3} m (not a trunk: no waypoint)",
+            t.u,
+            t.v,
+            t.depth_m
+        );
+    }
+    for t in trunks {
         crate::say!(
             "trunk at pixel ({}, {}): depth {:.3} m, point [{:.3}, {:.3}, {:.3}] m, quality {:.2}",
             t.u,
@@ -123,8 +141,9 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
         );
     }
     crate::say!(
-        "{} trunks; wrote {} and {}",
+        "{} trunks, {} posts; wrote {} and {}",
         trunks.len(),
+        posts.len(),
         tj.display(),
         ov.display()
     );

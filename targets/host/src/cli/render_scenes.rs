@@ -14,7 +14,8 @@ pub const WIDTH_PX: (u32, u32) = vinepilot_sim::scenario::limits::RENDER_WIDTH_P
 /// The flags of `vinepilot render-scenes`.
 #[derive(clap::Args, Debug)]
 pub struct RenderScenesArgs {
-    /// Output folder: DIR/scene-NNNNN.jpg, _mask.png and _depth.png. A folder from an earlier
+    /// Output folder: DIR/scene-NNNNN.jpg, _mask.png (trunks), _post.png (posts) and _depth.png
+    /// (mm). A folder from an earlier
     /// run is reused and its files replaced; see --force.
     #[arg(long)]
     out: PathBuf,
@@ -33,6 +34,21 @@ pub struct RenderScenesArgs {
     /// Share of scenes with fog, 0–1.
     #[arg(long, default_value_t = 0.25, value_parser = share)]
     fog_share: f64,
+    /// Share of scenes that are a summer row (dense canopy with gaps, cordons and canes, posts
+    /// of wood, concrete and steel), 0–1.
+    #[arg(long, default_value_t = 0.5, value_parser = share)]
+    summer_share: f64,
+    /// `field`: summer rows, soils and grasses, hard light (the three-class trainer's scenes);
+    /// `lab`: the scenes of earlier versions, exactly (the shipped one-class model's).
+    #[arg(long, value_enum, default_value_t = Kind::Field)]
+    kind: Kind,
+}
+
+/// `--kind`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Kind {
+    Field,
+    Lab,
 }
 
 /// Runs `vinepilot render-scenes`.
@@ -46,8 +62,20 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
     let opt = vinepilot_sim::scenes::SceneOptions {
         width_px: a.width,
         fog_share: a.fog_share,
+        summer_share: a.summer_share,
+        kind: match a.kind {
+            Kind::Field => vinepilot_sim::scenes::SceneKind::Field,
+            Kind::Lab => vinepilot_sim::scenes::SceneKind::Lab,
+        },
     };
-    vinepilot_sim::scenes::write_set(&a.out, a.seed, a.count, &opt).map_err(runtime)?;
+    let step = (a.count / 20).max(1);
+    let mut progress = |done: u64| {
+        if done.is_multiple_of(step) || done == a.count {
+            eprintln!("rendered {done}/{} scenes", a.count);
+        }
+    };
+    vinepilot_sim::scenes::write_set(&a.out, a.seed, a.count, &opt, &mut progress)
+        .map_err(runtime)?;
     crate::say!("wrote {} scenes to {}", a.count, a.out.display());
     Ok(())
 }

@@ -2,13 +2,19 @@
 
 use super::error::{CliError, load_model, usage};
 use std::path::PathBuf;
+use vinepilot_perception::classes::Classes;
 
 /// The flags of `vinepilot seg-eval`.
 #[derive(clap::Args, Debug)]
 pub struct SegEvalArgs {
-    /// The folder of *.jpg + *_mask.png pairs.
+    /// The folder of *.jpg images and their masks: NAME_mask.png (non-zero = trunk) and, where
+    /// present, NAME_post.png (non-zero = post); or colour-coded masks read through --classes.
     #[arg(long)]
     dataset: PathBuf,
+    /// A class map (TOML): the colours of colour-coded masks as trunk, post, background or
+    /// ignore, and the masks' file-name ending (docs/perception.md gives the format).
+    #[arg(long)]
+    classes: Option<PathBuf>,
     /// A trunk segmentation model (ONNX) instead of the shipped one.
     #[arg(long)]
     model: Option<PathBuf>,
@@ -21,23 +27,41 @@ pub fn run(a: &SegEvalArgs) -> Result<(), CliError> {
     if let Some(m) = &a.model {
         paths.input("--model", m)?;
     }
+    if let Some(c) = &a.classes {
+        paths.input("--classes", c)?;
+    }
     paths.check()?;
-    // Every pair's files and sizes before the model runs on any.
-    vinepilot_perception::eval::check_dataset(&a.dataset).map_err(usage)?;
+    let classes = match &a.classes {
+        Some(c) => Classes::from_path(c).map_err(usage)?,
+        None => Classes::Vinepilot,
+    };
+    // Every pair's files, sizes and colours before the model runs on any.
+    vinepilot_perception::eval::check_dataset(&a.dataset, &classes).map_err(usage)?;
     let mut m = load_model(a.model.as_deref())?;
-    let s =
-        vinepilot_perception::eval::evaluate(&mut m, &a.dataset).map_err(super::error::runtime)?;
+    let s = vinepilot_perception::eval::evaluate(&mut m, &a.dataset, &classes)
+        .map_err(super::error::runtime)?;
     crate::say!("images           {}", s.images);
-    crate::say!("IoU              {:.3}", s.iou);
-    crate::say!("precision        {:.3}", s.precision);
-    crate::say!("recall           {:.3}", s.recall);
+    crate::say!("trunk IoU        {:.3}", s.iou);
+    crate::say!("trunk precision  {:.3}", s.precision);
+    crate::say!("trunk recall     {:.3}", s.recall);
+    match (s.post_as_trunk, s.post_iou) {
+        (Some(t), Some(p)) => {
+            crate::say!("posts as trunk   {t:.3} ({} post pixels)", s.post_px);
+            crate::say!("post IoU         {p:.3}");
+        }
+        _ => crate::say!("posts as trunk   - (no post pixels in the masks)"),
+    }
     crate::say!(
         "instance recall  {:.3} ({} trunks)",
         s.instance_recall,
         s.instances
     );
     if s.unpaired > 0 {
-        crate::say!("skipped          {} *.jpg without a *_mask.png", s.unpaired);
+        crate::say!(
+            "skipped          {} *.jpg without a {}",
+            s.unpaired,
+            classes.mask_name("*")
+        );
     }
     Ok(())
 }

@@ -1,7 +1,10 @@
-//! The renderer's passes: visibility (ground, sky, objects by screen box, wires by sampled
-//! segments), shading with cast shadows, fog, exposure, blur and the depth sensor's model.
+//! The renderer's passes: visibility (ground, sky, objects by screen box, gaps in the leaves,
+//! strands by sampled segments), shading with cast shadows (objects and leaves on the ground,
+//! leaves on the objects), glare, fog, exposure, blur and the depth sensor's model.
 
-use super::{DepthModel, Image, Look, Prim, Shape, dot, intersect, noise, normalise};
+use super::{
+    Class, DepthModel, Image, Look, Prim, Shape, Strand, dot, intersect, noise, normalise,
+};
 use crate::rng::Rng;
 use crate::world::Thing;
 use vinepilot_core::camera::Intrinsics;
@@ -48,7 +51,7 @@ impl Frame {
 }
 
 /// Drip pipe and two wires along every row, through its objects in order.
-pub(super) fn wires(things: &[Thing]) -> Vec<([f64; 3], [f64; 3], f64)> {
+pub(super) fn wires(things: &[Thing]) -> Vec<Strand> {
     let mut rows: Vec<usize> = things.iter().filter_map(|t| t.row).collect();
     rows.sort_unstable();
     rows.dedup();
@@ -61,7 +64,13 @@ pub(super) fn wires(things: &[Thing]) -> Vec<([f64; 3], [f64; 3], f64)> {
         });
         for pair in ts.windows(2) {
             for (z, rad) in [(0.5, 0.008), (0.95, 0.002), (1.3, 0.002)] {
-                out.push(([pair[0].x, pair[0].y, z], [pair[1].x, pair[1].y, z], rad));
+                out.push(Strand {
+                    a: [pair[0].x, pair[0].y, z],
+                    b: [pair[1].x, pair[1].y, z],
+                    radius_m: rad,
+                    colour: [0.12; 3],
+                    solid: false,
+                });
             }
         }
     }
@@ -76,7 +85,7 @@ const FIRST_PRIM: u32 = 2;
 pub(super) fn draw(
     f: &Frame,
     prims: &[Prim],
-    wires: &[([f64; 3], [f64; 3], f64)],
+    strands: &[Strand],
     look: &Look,
     depth: &DepthModel,
     rng: &mut Rng,
@@ -109,6 +118,10 @@ pub(super) fn draw(
                 let d = f.ray(u as f64, v as f64);
                 if let Some((th, nrm)) = intersect(p, f.o, d)
                     && th < t[v * w + u]
+                    && !is_gap(
+                        p,
+                        [f.o[0] + th * d[0], f.o[1] + th * d[1], f.o[2] + th * d[2]],
+                    )
                 {
                     t[v * w + u] = th;
                     what[v * w + u] = FIRST_PRIM + k as u32;
@@ -117,11 +130,12 @@ pub(super) fn draw(
             }
         }
     }
-    // Wires: coverage (alpha) and distance per pixel, drawn over what is behind them.
-    let mut wire_a = vec![0f64; n];
+    // Strands: coverage (alpha) and colour per pixel, the nearest drawn over what is behind.
+    let mut cover = vec![Cover::default(); n];
     let fx = f.cam.fx() as f64;
-    for (a, b, r) in wires {
-        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    for strand in strands {
+        let (a, b, r) = (strand.a, strand.b, strand.radius_m);
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
         let mut s = 0.0;
         while s <= len {
             let k = if len > 0.0 { s / len } else { 0.0 };
@@ -132,11 +146,31 @@ pub(super) fn draw(
             ];
             let step = match f.project(p) {
                 Some((u, v, z)) => {
-                    let (ui, vi) = (u.round(), v.round());
-                    if ui >= 0.0 && vi >= 0.0 && (ui as usize) < w && (vi as usize) < h {
-                        let i = vi as usize * w + ui as usize;
-                        if z < t[i] {
-                            wire_a[i] = wire_a[i].max((2.0 * fx * r / z).min(1.0));
+                    // Thicker than a pixel: a solid disc; thinner: one pixel, partly covered.
+                    let rp = fx * r / z;
+                    let (alpha, reach) = if !strand.solid {
+                        ((2.0 * rp).min(1.0), 0)
+                    } else if rp < 0.5 {
+                        (2.0 * rp, 0)
+                    } else {
+                        (1.0, rp.round() as i64)
+                    };
+                    for dv in -reach..=reach {
+                        for du in -reach..=reach {
+                            let (ui, vi) = (u.round() as i64 + du, v.round() as i64 + dv);
+                            if ui < 0 || vi < 0 || ui as usize >= w || vi as usize >= h {
+                                continue;
+                            }
+                            let i = vi as usize * w + ui as usize;
+                            let c = &mut cover[i];
+                            if z < t[i] && (alpha > c.alpha || (alpha == c.alpha && z < c.z)) {
+                                *c = Cover {
+                                    alpha,
+                                    z,
+                                    colour: strand.colour,
+                                    solid: strand.solid,
+                                };
+                            }
                         }
                     }
                     (0.7 * z / fx).max(0.003)
@@ -146,7 +180,21 @@ pub(super) fn draw(
             s += step;
         }
     }
-    shade(f, prims, &t, &what, &normal, &wire_a, look, depth, rng)
+    shade(f, prims, &t, &what, &normal, &cover, look, depth, rng)
+}
+
+/// The strand over one pixel: its coverage 0–1, distance and colour.
+#[derive(Clone, Copy, Default)]
+struct Cover {
+    alpha: f64,
+    z: f64,
+    colour: [f64; 3],
+    solid: bool,
+}
+
+/// True if world point `q` on `p` falls in one of its gaps (leaves).
+fn is_gap(p: &Prim, q: [f64; 3]) -> bool {
+    p.gaps > 0.0 && noise((q[0] + q[1]) * 14.0, q[2] * 14.0, p.seed) < p.gaps
 }
 
 /// The pixel box of `p` on the screen (clipped), from its 3-D bounding box's corners.
@@ -206,7 +254,31 @@ fn in_shadow(prims: &[Prim], x: f64, y: f64, sun: [f64; 3]) -> bool {
                 let (cx, cy) = (x + s * dx - p.x, y + s * dy - p.y);
                 s > 0.0 && cx * cx + cy * cy < r * r && s * sun[2] < h
             }
-            Shape::Ellipsoid { .. } => intersect(p, o, sun).is_some(),
+            Shape::Ellipsoid { .. } => leaf_shadow(p, o, sun),
+        }
+    })
+}
+
+/// True if the sun's ray from `o` passes through the solid part of ellipsoid `p`.
+fn leaf_shadow(p: &Prim, o: [f64; 3], sun: [f64; 3]) -> bool {
+    intersect(p, o, sun).is_some_and(|(th, _)| {
+        !is_gap(
+            p,
+            [o[0] + th * sun[0], o[1] + th * sun[1], o[2] + th * sun[2]],
+        )
+    })
+}
+
+/// True if point `q` of object `own` lies in the shadow of a summer canopy's (gapped) leaves.
+fn under_leaves(prims: &[Prim], own: usize, q: [f64; 3], sun: [f64; 3]) -> bool {
+    prims.iter().enumerate().any(|(k, p)| {
+        k != own && matches!(p.shape, Shape::Ellipsoid { .. }) && p.gaps > 0.0 && {
+            let o = [
+                q[0] + 1e-3 * sun[0],
+                q[1] + 1e-3 * sun[1],
+                q[2] + 1e-3 * sun[2],
+            ];
+            leaf_shadow(p, o, sun)
         }
     })
 }
@@ -218,7 +290,7 @@ fn shade(
     t: &[f64],
     what: &[u32],
     normal: &[[f64; 3]],
-    wire_a: &[f64],
+    cover: &[Cover],
     look: &Look,
     depth: &DepthModel,
     rng: &mut Rng,
@@ -228,9 +300,18 @@ fn shade(
     let mut rgb = vec![0u8; 3 * n];
     let mut dep = vec![0f32; n];
     let mut mask = vec![0u8; n];
+    let mut post_mask = vec![0u8; n];
     let fog = [0.78, 0.8, 0.83];
     let seed = look.texture_seed;
-    let lit = |nrm: [f64; 3]| 0.45 + 0.55 * dot(nrm, f.sun).max(0.0);
+    let (ambient, direct) = (look.ambient, look.direct);
+    let lit = |nrm: [f64; 3], shadowed: bool| {
+        ambient
+            + if shadowed {
+                0.0
+            } else {
+                direct * dot(nrm, f.sun).max(0.0)
+            }
+    };
     for v in 0..h {
         for u in 0..w {
             let i = v * w + u;
@@ -243,24 +324,39 @@ fn shade(
             ];
             let mut c = match what[i] {
                 SKY => {
-                    let up = normalise(d)[2].max(0.0);
-                    [0.82 - 0.3 * up, 0.86 - 0.2 * up, 0.92 - 0.05 * up]
+                    let dir = normalise(d);
+                    let up = dir[2].max(0.0);
+                    let g = look.glare * dot(dir, f.sun).max(0.0).powi(6);
+                    [
+                        0.82 - 0.3 * up + g,
+                        0.86 - 0.2 * up + g,
+                        0.92 - 0.05 * up + g,
+                    ]
                 }
                 GROUND => {
                     let stones = noise(p[0] * 14.0, p[1] * 14.0, seed);
                     let soil = noise(p[0] * 3.0, p[1] * 3.0, seed + 1);
                     let grass = noise(p[0] * 1.5, p[1] * 1.5, seed + 2) < look.grass;
+                    let (gt, st) = (look.grass_tint, look.soil_tint);
                     let mut c = if grass {
-                        [0.3 + 0.1 * soil, 0.45 + 0.1 * stones, 0.2]
+                        [
+                            (0.3 + 0.1 * soil) * gt[0],
+                            (0.45 + 0.1 * stones) * gt[1],
+                            0.2 * gt[2],
+                        ]
                     } else if stones > 0.6 {
-                        [0.78, 0.76, 0.72]
+                        [0.78 * st[0], 0.76 * st[1], 0.72 * st[2]]
                     } else {
-                        [0.5 + 0.1 * soil, 0.42 + 0.08 * soil, 0.33]
+                        [
+                            (0.5 + 0.1 * soil) * st[0],
+                            (0.42 + 0.08 * soil) * st[1],
+                            0.33 * st[2],
+                        ]
                     };
                     let k = if in_shadow(prims, p[0], p[1], f.sun) {
-                        0.45
+                        ambient
                     } else {
-                        0.45 + 0.55 * f.sun[2]
+                        ambient + direct * f.sun[2]
                     };
                     for x in &mut c {
                         *x *= k * (0.85 + 0.3 * stones);
@@ -268,7 +364,8 @@ fn shade(
                     c
                 }
                 k => {
-                    let pr = &prims[(k - FIRST_PRIM) as usize];
+                    let own = (k - FIRST_PRIM) as usize;
+                    let pr = &prims[own];
                     let nrm = normal[i];
                     let tex = match pr.texture {
                         0 => {
@@ -276,19 +373,33 @@ fn shade(
                             0.7 + 0.5 * noise(ang * 3.0, p[2] * 14.0, pr.seed)
                         }
                         2 => 0.6 + 0.7 * noise(p[0] * 18.0, p[2] * 18.0 + p[1] * 18.0, pr.seed),
+                        3 => {
+                            let ang = nrm[1].atan2(nrm[0]);
+                            0.8 + 0.35 * noise(ang * 9.0, p[2] * 1.5, pr.seed)
+                        }
                         _ => 0.95 + 0.1 * noise(p[2] * 4.0, 0.0, pr.seed),
                     };
-                    if pr.trunk {
-                        mask[i] = 255;
+                    match pr.class {
+                        Class::Trunk => mask[i] = 255,
+                        Class::Post => post_mask[i] = 255,
+                        Class::Other => {}
                     }
-                    let l = lit(nrm) * tex;
+                    let shadowed = pr.texture != 2 && under_leaves(prims, own, p, f.sun);
+                    // (Only a summer canopy's gapped leaves shade the wood under them; the
+                    // lab scenes' sparse canopy does not, as in earlier versions.)
+                    let l = lit(nrm, shadowed) * tex;
                     [pr.albedo[0] * l, pr.albedo[1] * l, pr.albedo[2] * l]
                 }
             };
-            if wire_a[i] > 0.0 {
-                let a = wire_a[i];
-                for x in &mut c {
-                    *x = *x * (1.0 - a) + 0.12 * a;
+            let s = cover[i];
+            if s.alpha > 0.0 {
+                for (x, sc) in c.iter_mut().zip(s.colour) {
+                    *x = *x * (1.0 - s.alpha) + sc * s.alpha;
+                }
+                // Wood that hides most of a pixel hides the trunk or post behind it.
+                if s.solid && s.alpha >= 0.5 {
+                    mask[i] = 0;
+                    post_mask[i] = 0;
                 }
             }
             let fade = if look.fog_visibility_m > 0.0 {
@@ -325,6 +436,7 @@ fn shade(
         rgb,
         depth: dep,
         mask,
+        post_mask,
     }
 }
 

@@ -1,5 +1,6 @@
 //! The renderer's geometry and sensor model on scenes with known answers.
 use super::*;
+use crate::scenario::ObjectKind;
 use crate::world::Thing;
 
 fn one_trunk(x: f64) -> Vec<Thing> {
@@ -127,4 +128,68 @@ fn fog_washes_out_distant_contrast_and_depth() {
     );
     let valid = |img: &Image| img.depth.iter().filter(|&&z| z > 0.0).count();
     assert!(valid(&fog) < valid(&clear));
+}
+
+#[test]
+fn posts_have_their_own_mask_and_a_summer_canopy_has_gaps() {
+    let (cam, mount) = camera();
+    let post = vec![Thing {
+        x: 3.0,
+        y: 0.0,
+        kind: ObjectKind::Post,
+        row: None,
+        tangent: 0.0,
+    }];
+    let pose = crate::pose::SimPose::new(0.0, 0.0, 0.0);
+    for varied_posts in [false, true] {
+        let style = Style {
+            varied_posts,
+            ..Style::default()
+        };
+        let img = Renderer::styled(&post, 1, &style).render(
+            &cam,
+            &mount,
+            pose,
+            &Look::default(),
+            &CLEAN,
+            &mut Rng::new(1),
+        );
+        assert_eq!(img.post_mask[24 * 64 + 32], 255, "varied {varied_posts}");
+        assert!(img.mask.iter().all(|&m| m == 0), "a post is not a trunk");
+    }
+    // A dense summer canopy around a trunk: leaves hide part of it, and the gaps let some of
+    // what is behind show (more of the trunk than with solid leaves).
+    let trunk = vec![Thing {
+        x: 2.0,
+        y: 0.0,
+        kind: ObjectKind::Vine,
+        row: None,
+        tangent: 0.0,
+    }];
+    let trunk_px = |style: Style| {
+        let img = Renderer::styled(&trunk, 3, &style).render(
+            &cam,
+            &mount,
+            pose,
+            &Look::default(),
+            &CLEAN,
+            &mut Rng::new(1),
+        );
+        img.mask.iter().filter(|&&m| m == 255).count()
+    };
+    let bare = trunk_px(Style::default());
+    let solid = trunk_px(Style {
+        canopy: 1.0,
+        ..Style::default()
+    });
+    let gapped = trunk_px(Style {
+        canopy: 1.0,
+        leaf_gaps: 0.6,
+        ..Style::default()
+    });
+    assert!(
+        solid < bare,
+        "leaves in front of the trunk: {solid} of {bare}"
+    );
+    assert!(gapped > solid, "gaps show more of it: {gapped} vs {solid}");
 }

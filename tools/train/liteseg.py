@@ -1,0 +1,121 @@
+"""The three-class segmenter: EfficientNet-Lite0's pretrained stem and first blocks, cut at
+stride 8 (or 16), and a light U-Net decoder to stride 4 or 2.
+
+Classes: 0 background, 1 trunk, 2 post. Output `classes` [1, 3, H/s, W/s], s = 2 or 4: the
+softmax probabilities. Input `image` [1, 3, H, W], RGB float32 in 0..1, H and W multiples of 16 (8 for
+a stride-8 cut); the Lite input scaling, (x·255 − 127)/128, is inside the graph.
+
+The backbone's convolutions were trained with TensorFlow "same" padding; here each has a fixed
+symmetric padding of k//2 inside the convolution (see `StaticSame`), so the exported graph has
+no shape arithmetic and no separate pad operators.
+"""
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+import backbone
+
+
+class StaticSame(nn.Module):
+    """A pretrained "same" convolution with a fixed symmetric padding of k//2, inside the
+    convolution (no separate pad in the graph: tract then runs it in place). For stride 1 that
+    is exactly TensorFlow's "same"; for stride 2 on even sizes TensorFlow pads (k−2)//2 before
+    and the rest after, so the taps here sit half a pixel earlier: the output has the same size,
+    and fine-tuning absorbs the shift."""
+
+    def __init__(self, conv):
+        super().__init__()
+        self.conv = conv
+        self.pad = conv.weight.shape[-1] // 2
+
+    def forward(self, x):
+        c = self.conv
+        return F.conv2d(x, c.weight, c.bias, c.stride, self.pad, 1, c.groups)
+
+
+def staticise(module):
+    """Replaces every SameConv inside `module` with a StaticSame wrapping it (same weights)."""
+    for name, child in module.named_children():
+        if isinstance(child, backbone.SameConv):
+            setattr(module, name, StaticSame(child))
+        else:
+            staticise(child)
+
+
+class Up2(nn.Module):
+    """×2 upsampling as a depthwise transposed convolution (2×2, stride 2), started as nearest
+    neighbour (every weight 1) and learnt from there. tract runs it far faster than a Resize
+    operator (measured: a nearest Resize at stride 2 cost about 8 ms at 192×144)."""
+
+    def __init__(self, c):
+        super().__init__()
+        self.up = nn.ConvTranspose2d(c, c, 2, 2, groups=c, bias=False)
+        nn.init.ones_(self.up.weight)
+
+    def forward(self, x):
+        return self.up(x)
+
+
+def cbr(cin, cout, k=3):
+    return nn.Sequential(nn.Conv2d(cin, cout, k, 1, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU())
+
+
+class LiteSeg(nn.Module):
+    """Pretrained encoder to stride `cut` (8: blocks 0–4, 40 channels; 16: blocks 0–7, 80
+    channels); decoder: the deepest map reduced to `dec` channels, upsampled and joined with the
+    stride-8 map (cut 16 only) and the stride-4 map (24 channels), then 3×3 conv and a 1×1 to
+    three classes."""
+
+    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4):
+        super().__init__()
+        full = backbone.EfficientNetLite0()
+        if pretrained:
+            backbone.load_pretrained(full)
+        self.stem = nn.Sequential(full._conv_stem, full._bn0)
+        last = {8: 5, 16: 8}[cut]
+        self.blocks = nn.ModuleList(full._blocks[:last])
+        staticise(self)
+        self.cut = cut
+        deep = {8: 40, 16: 80}[cut]
+        self.reduce = cbr(deep, dec, 1)
+        self.up8 = Up2(dec)
+        if cut == 16:
+            self.up16 = Up2(dec)
+            self.mid = cbr(dec + 40, dec)
+        self.fuse = cbr(dec + 24, dec)
+        self.out_stride = out_stride
+        if out_stride == 2:
+            # The stem's stride-2 map (32 channels) sharpens the borders of thin trunks and
+            # posts: reduced to 16, joined with the upsampled decoder, one 3x3 conv.
+            self.up4 = Up2(dec)
+            self.skip2 = cbr(32, 16, 1)
+            self.fine = cbr(dec + 16, 16)
+            self.head = nn.Conv2d(16, 3, 1)
+        else:
+            self.head = nn.Conv2d(dec, 3, 1)
+        self.register_buffer("mean", backbone.MEAN.clone())
+        self.register_buffer("std", backbone.STD.clone())
+
+    def encoder_parameters(self):
+        return list(self.stem.parameters()) + list(self.blocks.parameters())
+
+    def forward_logits(self, x):
+        x = (x - self.mean) / self.std
+        x = F.relu6(self.stem(x))
+        feats = {2: x}
+        for i, b in enumerate(self.blocks):
+            x = b(x)
+            if i == 2:
+                feats[4] = x
+            if i == 4:
+                feats[8] = x
+        y = self.reduce(x)
+        if self.cut == 16:
+            y = self.mid(torch.cat([self.up16(y), feats[8]], 1))
+        y = self.fuse(torch.cat([self.up8(y), feats[4]], 1))
+        if self.out_stride == 2:
+            y = self.fine(torch.cat([self.up4(y), self.skip2(feats[2])], 1))
+        return self.head(y)
+
+    def forward(self, x):
+        return self.forward_logits(x).softmax(1)
