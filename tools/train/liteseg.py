@@ -66,7 +66,7 @@ class LiteSeg(nn.Module):
     stride-8 map (cut 16 only) and the stride-4 map (24 channels), then 3×3 conv and a 1×1 to
     three classes."""
 
-    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4):
+    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4, fuse_convs=1):
         super().__init__()
         full = backbone.EfficientNetLite0()
         if pretrained:
@@ -82,7 +82,7 @@ class LiteSeg(nn.Module):
         if cut == 16:
             self.up16 = Up2(dec)
             self.mid = cbr(dec + 40, dec)
-        self.fuse = cbr(dec + 24, dec)
+        self.fuse = nn.Sequential(cbr(dec + 24, dec), *[cbr(dec, dec) for _ in range(fuse_convs - 1)])
         self.out_stride = out_stride
         if out_stride == 2:
             # The stem's stride-2 map (32 channels) sharpens the borders of thin trunks and

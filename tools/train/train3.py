@@ -183,6 +183,10 @@ def main():
                     help="share of real training images that get another one's trunks pasted in")
     ap.add_argument("--post-weight", type=float, default=10.0,
                     help="weight of a labelled post pixel in the trunk loss (as not-trunk)")
+    ap.add_argument("--cut", type=int, default=8, choices=[8, 16],
+                    help="backbone cut: stride 8 (blocks 0-4, the frame budget's) or 16 (blocks 0-7)")
+    ap.add_argument("--dec", type=int, default=32, help="decoder channels")
+    ap.add_argument("--fuse-convs", type=int, default=1, help="3x3 convolutions at 1/4 in the decoder")
     ap.add_argument("--lr", type=float, default=2e-3, help="decoder learning rate (encoder: a third)")
     ap.add_argument("--threads", type=int, default=2, help="CPU threads for PyTorch")
     a = ap.parse_args()
@@ -203,7 +207,7 @@ def main():
     print(f"real: train {len(xtr)}, valid {len(xva)}, test {len(xte)}; rendered crops: train {len(xsy)}, "
           f"select {len(sets['select'][0])}, held-out {len(sets['heldout'][0])} ({time.time() - t0:.0f} s)",
           flush=True)
-    model = liteseg.LiteSeg(cut=8, dec=32, pretrained=True)
+    model = liteseg.LiteSeg(cut=a.cut, dec=a.dec, pretrained=True, fuse_convs=a.fuse_convs)
     enc = set(id(p) for p in model.encoder_parameters())
     dec = [p for p in model.parameters() if id(p) not in enc]
     opt = torch.optim.AdamW([{"params": model.encoder_parameters(), "lr": a.lr / 3},
@@ -267,7 +271,7 @@ def main():
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
     out = {"params": sum(p.numel() for p in model.parameters()), "epochs": a.epochs, "kept_epoch": best_ep,
-           "seed": a.seed, "lr": a.lr, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
+           "seed": a.seed, "lr": a.lr, "cut": a.cut, "dec": a.dec, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
            "scene_width": a.scene_width,
            "rendered_seeds": {"train": TRAIN_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
            "rendered_counts": {"train": a.scene_count, "select": a.select_count, "heldout": a.heldout_count},
