@@ -7,7 +7,8 @@
 Each is a valid, loadable ONNX model (opset 17, a few hundred bytes) that is not a trunk
 segmenter or a YOLOv8-seg export:
 - `gray-input.onnx`: input [1, 1, H, W] (one channel, not RGB);
-- `three-channel-output.onnx`: input [1, 3, H, W], output [1, 3, H, W] (not one probability map);
+- `two-channel-output.onnx`: input [1, 3, H, W], output [1, 2, H/4, W/4] (neither one trunk map
+  nor the three classes);
 - `two-outputs.onnx`: one input, two outputs (a segmenter has one);
 - `full-res-output.onnx`: output at the input's resolution [1, 1, H, W] (stride 1, not 2 or 4).
 """
@@ -35,7 +36,7 @@ def main():
     torch.manual_seed(1)
     cases = {
         "gray-input.onnx": (nn.Conv2d(1, 1, 3, 4, 1), (1, 1, 32, 32), ["trunk"]),
-        "three-channel-output.onnx": (nn.Conv2d(3, 3, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
+        "two-channel-output.onnx": (nn.Conv2d(3, 2, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
         "two-outputs.onnx": (Two(), (1, 3, 32, 32), ["a", "b"]),
         "full-res-output.onnx": (nn.Conv2d(3, 1, 3, 1, 1), (1, 3, 32, 32), ["trunk"]),
     }

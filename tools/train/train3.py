@@ -20,6 +20,11 @@ trunk IoU on the real `valid` split and on a rendered selection set (seed 12). T
 held-out set (seed 9001, `--heldout`) and the real `test` split are only scored, never trained
 or selected on.
 
+Distillation (`--teacher T.onnx`): a larger network (e.g. `--cut 16 --dec 64 --fuse-convs 2`,
+too slow for the frame budget) trained first; the model then also learns the teacher's
+probabilities on every training image, real and rendered, which carry the post class onto the
+real photographs.
+
 Posts: the renderer labels them; the real photographs do not (their posts are unlabelled).
 On real images the loss is therefore trunk against not-trunk only: the softmax's background
 and post probabilities are summed, so a real post is never taught to be background and never
@@ -139,6 +144,21 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight):
     return loss
 
 
+class Teacher:
+    """A trained three-class model (ONNX, input [1, 3, 128, 128]) run with onnxruntime: its
+    probabilities are the soft labels that a student learns from (distillation)."""
+
+    def __init__(self, path):
+        import onnxruntime
+        opts = onnxruntime.SessionOptions()
+        opts.intra_op_num_threads = 1
+        self.session = onnxruntime.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
+
+    def __call__(self, bx):
+        outs = [self.session.run(None, {"image": x[None].numpy()})[0] for x in bx]
+        return torch.tensor(np.concatenate(outs))
+
+
 def metrics(model, xs, ys):
     """Trunk IoU, precision, recall (probability ≥ 0.5, scaled back bilinearly, as seg-eval)
     and the share of post pixels called trunk."""
@@ -187,6 +207,10 @@ def main():
                     help="backbone cut: stride 8 (blocks 0-4, the frame budget's) or 16 (blocks 0-7)")
     ap.add_argument("--dec", type=int, default=32, help="decoder channels")
     ap.add_argument("--fuse-convs", type=int, default=1, help="3x3 convolutions at 1/4 in the decoder")
+    ap.add_argument("--teacher", help="a trained three-class ONNX model whose probabilities on every "
+                    "training image (real and rendered) the model also learns (distillation)")
+    ap.add_argument("--distil-weight", type=float, default=1.0,
+                    help="weight of the KL divergence to the teacher's probabilities")
     ap.add_argument("--lr", type=float, default=2e-3, help="decoder learning rate (encoder: a third)")
     ap.add_argument("--threads", type=int, default=2, help="CPU threads for PyTorch")
     a = ap.parse_args()
@@ -215,6 +239,7 @@ def main():
     sched = torch.optim.lr_scheduler.OneCycleLR(
         opt, max_lr=[a.lr / 3, a.lr], epochs=a.epochs,
         steps_per_epoch=(len(xtr) + int(len(xtr) * a.synthetic_per_real) + 15) // 16, pct_start=0.1)
+    teacher = Teacher(a.teacher) if a.teacher else None
     g = torch.Generator().manual_seed(a.seed)
     pos = torch.cat([ytr[:, 0].flatten(), ysy[:, 0].flatten()]).mean().item()
     pos_weight = ((1 - pos) / pos) ** 0.5
@@ -239,7 +264,12 @@ def main():
             bx = torch.stack([b[0] for b in batch])
             by = torch.stack([b[1] for b in batch])
             labelled = torch.tensor([b[2] for b in batch])
-            loss = loss_fn(model(bx), by, labelled, pos_weight, a.post_weight)
+            prob = model(bx)
+            loss = loss_fn(prob, by, labelled, pos_weight, a.post_weight)
+            if teacher is not None:
+                soft = teacher(bx).clamp_min(1e-6)
+                kl = (soft * (soft.log() - prob.clamp_min(1e-6).log())).sum(1).mean()
+                loss = loss + a.distil_weight * kl
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -271,7 +301,8 @@ def main():
         f.write(x.numpy().astype("<f4").tobytes())
         f.write(y.numpy().astype("<f4").tobytes())
     out = {"params": sum(p.numel() for p in model.parameters()), "epochs": a.epochs, "kept_epoch": best_ep,
-           "seed": a.seed, "lr": a.lr, "cut": a.cut, "dec": a.dec, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
+           "seed": a.seed, "lr": a.lr, "teacher": os.path.basename(a.teacher) if a.teacher else None, "distil_weight": a.distil_weight,
+           "cut": a.cut, "dec": a.dec, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
            "scene_width": a.scene_width,
            "rendered_seeds": {"train": TRAIN_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
            "rendered_counts": {"train": a.scene_count, "select": a.select_count, "heldout": a.heldout_count},

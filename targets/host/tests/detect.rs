@@ -295,8 +295,8 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
         ),
         (
             "--model",
-            "bad-models/three-channel-output.onnx",
-            "expected [1, 1, H/s, W/s]",
+            "bad-models/two-channel-output.onnx",
+            "expected [1, 3, H/s, W/s] (background, trunk, post) or [1, 1, H/s, W/s]",
         ),
         (
             "--model",
