@@ -1,7 +1,7 @@
 //! The trained trunk segmenter, run with tract-onnx.
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
-//! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 8) and gives [1, C, H/s, W/s]:
+//! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 16) and gives [1, C, H/s, W/s]:
 //! with C = 3 the probabilities of background, trunk and post (the shipped model), with C = 1
 //! the trunk probability alone (earlier models); s = 2 or 4. C and s are read from the model at
 //! load. [`OnnxSegmenter`] keeps one optimised plan per input
@@ -102,12 +102,12 @@ impl OnnxSegmenter {
     }
 
     /// The working resolution for a `w`×`h` frame: at most [`Self::max_side`] on the long
-    /// side, multiples of 8, the aspect kept.
+    /// side, multiples of 16 (what a backbone cut at stride 16 needs), the aspect kept.
     pub fn working_size(&self, w: u32, h: u32) -> (u32, u32) {
         let s = (self.max_side as f32 / w.max(h) as f32).min(1.0);
         (
-            (((w as f32 * s) as u32) / 8 * 8).max(8),
-            (((h as f32 * s) as u32) / 8 * 8).max(8),
+            (((w as f32 * s) as u32) / 16 * 16).max(16),
+            (((h as f32 * s) as u32) / 16 * 16).max(16),
         )
     }
 

@@ -234,6 +234,7 @@ pub struct Renderer {
 
 mod draw;
 mod objects;
+mod shade;
 #[cfg(test)]
 mod tests;
 
@@ -309,6 +310,7 @@ impl Renderer {
             })
             .copied()
             .collect();
-        draw::draw(&frame, &near, &strands, look, depth, rng)
+        let visible = draw::draw(&frame, &near, &strands);
+        shade::shade(&frame, &near, &visible, look, depth, rng)
     }
 }
