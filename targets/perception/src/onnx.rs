@@ -2,8 +2,9 @@
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
 //! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 16) and gives [1, C, H/s, W/s]:
-//! with C = 3 the probabilities of background, trunk and post (the shipped model), with C = 1
-//! the trunk probability alone (earlier models); s = 2 or 4. C and s are read from the model at
+//! with C = 3 the probabilities of background, trunk and post (the models of
+//! `tools/train/train3.py`), with C = 1 the trunk probability alone (the shipped model); s = 2
+//! or 4. C and s are read from the model at
 //! load. [`OnnxSegmenter`] keeps one optimised plan per input
 //! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
 //! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
