@@ -15,11 +15,13 @@ fn with(limits: String) -> String {
 
 fn images() -> String {
     format!(
-        "images up to {side}x{side} pixels and {mib} MiB (a cut or corrupt image is refused), models up to {model} MiB, camera files up to {cam} KiB",
+        "images up to {side}x{side} pixels and {mib} MiB (a cut or corrupt image is refused), models up to {model} MiB, camera files up to {cam} KiB, class maps up to {map} KiB and {colours} colours",
         side = image::MAX_IMAGE_SIDE,
         mib = image::MAX_IMAGE_BYTES >> 20,
         model = image::MAX_MODEL_BYTES >> 20,
         cam = image::MAX_CAMERA_BYTES >> 10,
+        map = image::MAX_CLASS_MAP_BYTES >> 10,
+        colours = vinepilot_perception::classes::MAX_COLOURS,
     )
 }
 

@@ -50,12 +50,13 @@ enum Command {
     /// Segment images with the trunk model: DIR/<stem>_mask.png (0 / 255) at each image's size.
     #[command(after_help = help::perception())]
     Segment(segment::SegmentArgs),
-    /// Evaluate the trunk model on a folder of *.jpg + *_mask.png pairs: pixel IoU, precision,
-    /// recall, and instance recall.
+    /// Evaluate the trunk model on a folder of *.jpg images and their masks: trunk IoU,
+    /// precision and recall, posts called trunk, post IoU, and instance recall.
     #[command(after_help = help::perception())]
     SegEval(seg_eval::SegEvalArgs),
     /// Render random vineyard scenes with ground-truth masks (synthetic training data):
-    /// DIR/scene-NNNNN.jpg, _mask.png (0 / 255) and _depth.png (16-bit mm).
+    /// DIR/scene-NNNNN.jpg, _mask.png (trunks, 0 / 255), _post.png (posts) and _depth.png
+    /// (16-bit mm).
     #[command(after_help = help::render_scenes())]
     RenderScenes(render_scenes::RenderScenesArgs),
     /// Replay an event log (`.vplog`, from `sim --record`) through the navigator, as the
