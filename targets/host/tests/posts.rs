@@ -1,7 +1,8 @@
 //! Trellis posts are not trunks (issue 15): a rendered frame of a row of posts of every kind
 //! (wood, concrete, steel; the varied style), with no vine in it, seen from the aisle at the
-//! distances the navigator works at, gives no trunk observation to the shipped model; the post
-//! class finds them instead.
+//! distances the navigator works at, must give no trunk observation to the shipped model, and
+//! its post class must find them. Ignored while the shipped model is one-class (it has no post
+//! class and fires on posts).
 use vinepilot::perception::{self as perception, Rgb, onnx::OnnxSegmenter};
 use vinepilot::sim::render::{DepthModel, Look, Renderer, Style, scaled};
 use vinepilot::sim::robot::RobotModel;

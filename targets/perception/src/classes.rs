@@ -93,7 +93,10 @@ impl Classes {
         let f: MapFile = toml::from_str(text).map_err(|e| {
             let line = e
                 .span()
-                .map(|s| format!("line {}: ", text[..s.start.min(text.len())].lines().count().max(1)))
+                .map(|s| {
+                    let before = text.get(..s.start).unwrap_or(text);
+                    format!("line {}: ", before.matches('\n').count() + 1)
+                })
                 .unwrap_or_default();
             format!(
                 "{line}not a class map ({}); expected [colours] \"#rrggbb\" = \"trunk\" | \"post\" | \"background\" | \"ignore\"",
@@ -117,9 +120,12 @@ impl Classes {
         }
         colours.sort_by_key(|(c, _)| *c);
         let mask_suffix = f.mask_suffix.unwrap_or_else(|| "_mask.png".into());
-        if mask_suffix.is_empty() || mask_suffix.contains(['/', '\\']) {
+        if mask_suffix.is_empty()
+            || mask_suffix.contains(['/', '\\'])
+            || mask_suffix.to_ascii_lowercase().ends_with(".jpg")
+        {
             return Err(format!(
-                "mask_suffix {mask_suffix:?}: expected a file-name ending such as \"_mask.png\""
+                "mask_suffix {mask_suffix:?}: expected a file-name ending such as \"_mask.png\" (not a folder, not .jpg: the images are the .jpg files)"
             ));
         }
         Ok(Self::Colours {
@@ -135,9 +141,14 @@ impl Classes {
 
     /// The mask file's name for the image stem `stem`.
     pub fn mask_name(&self, stem: &str) -> String {
+        format!("{stem}{}", self.mask_suffix())
+    }
+
+    /// What follows an image's stem in its mask's file name.
+    pub fn mask_suffix(&self) -> &str {
         match self {
-            Self::Vinepilot => format!("{stem}_mask.png"),
-            Self::Colours { mask_suffix, .. } => format!("{stem}{mask_suffix}"),
+            Self::Vinepilot => "_mask.png",
+            Self::Colours { mask_suffix, .. } => mask_suffix,
         }
     }
 
@@ -227,6 +238,8 @@ mod tests {
 
     #[test]
     fn a_class_map_reads_colours_and_refuses_what_it_cannot() {
+        let e = Classes::from_toml("[colours]\n\"#123456\" = \"trunk\"\nx = 1\n").unwrap_err();
+        assert!(e.starts_with("line 3:"), "{e}");
         let c = Classes::from_toml(
             "other = \"ignore\"\n[colours]\n\"#783C14\" = \"trunk\"\n\"#808080\" = \"post\"\n",
         )
@@ -243,6 +256,7 @@ mod tests {
             "[colours]\n",
             "mask_suffix = \"\"\n[colours]\n\"#123456\" = \"trunk\"\n",
             "colour = 1\n[colours]\n\"#123456\" = \"trunk\"\n",
+            "mask_suffix = \"_m.JPG\"\n[colours]\n\"#123456\" = \"trunk\"\n",
             "[colours]\n\"#aaaaaa\" = \"trunk\"\n\"#AAAAAA\" = \"post\"\n",
         ] {
             assert!(Classes::from_toml(bad).is_err(), "{bad}");

@@ -25,7 +25,8 @@ pub struct SegScores {
     pub post_px: u64,
     /// The share of ground-truth post pixels called trunk (`None` without post pixels).
     pub post_as_trunk: Option<f64>,
-    /// The post class's pixel IoU (`None` without post pixels).
+    /// The post class's pixel IoU (`None` without post pixels, or for a segmenter without a
+    /// post class).
     pub post_iou: Option<f64>,
     /// Ground-truth trunk instances found.
     pub instance_recall: f64,
@@ -78,7 +79,9 @@ fn list(dir: &Path, classes: &Classes) -> Result<Vec<(PathBuf, Option<PathBuf>)>
     Ok(files
         .into_iter()
         .filter_map(|f| {
-            let m = f.with_file_name(classes.mask_name(f.file_stem()?.to_str()?));
+            let mut name = f.file_stem()?.to_os_string();
+            name.push(classes.mask_suffix());
+            let m = f.with_file_name(name);
             let m = m.exists().then_some(m);
             Some((f, m))
         })
@@ -170,7 +173,7 @@ pub fn evaluate(
         recall: r(tp, tp + fneg),
         post_px,
         post_as_trunk: (post_px > 0).then(|| r(post_trunk, post_px)),
-        post_iou: (post_px > 0).then(|| r(ptp, ptp + pfp + pfn)),
+        post_iou: (post_px > 0 && det.has_post_class()).then(|| r(ptp, ptp + pfp + pfn)),
         instance_recall: if inst_total == 0 {
             0.0
         } else {
@@ -190,6 +193,9 @@ mod tests {
     impl Segmenter for Fixed {
         fn name(&self) -> &'static str {
             "fixed"
+        }
+        fn has_post_class(&self) -> bool {
+            true
         }
         fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String> {
             let mut post = vec![0; out.len()];

@@ -314,7 +314,9 @@ pub fn read_camera(spec: &str) -> Result<Intrinsics, String> {
     Intrinsics::from_k(&k, w, h).map_err(|e| format!("{spec}: {e}"))
 }
 
-/// Writes `trunks.json`: the detector, the image size, and the trunks.
+/// Writes `trunks.json`: the detector, the image size, the trunks and the posts.
+///
+/// Schema `vinepilot.trunks.v2`: the trunks, and the trellis posts apart (`docs/perception.md`).
 pub fn write_trunks(
     path: &Path,
     detector: &str,

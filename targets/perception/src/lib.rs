@@ -49,6 +49,10 @@ pub trait Segmenter {
         post.fill(0);
         self.segment(rgb, trunk)
     }
+    /// True if the segmenter has a post class (the default: no).
+    fn has_post_class(&self) -> bool {
+        false
+    }
 }
 
 /// A [`Segmenter`] as a frame-level [`TrunkDetector`]: [`find_trunks`] on its scores.
@@ -116,6 +120,12 @@ pub fn find_objects(
     let n = (rgb.width * rgb.height) as usize;
     let (mut trunk_scores, mut post_scores) = (vec![0u8; n], vec![0u8; n]);
     detector.segment_classes(rgb, &mut trunk_scores, &mut post_scores)?;
+    // A pixel is a post only where it is not a trunk (as seg-eval and the overlay count it).
+    for (p, t) in post_scores.iter_mut().zip(&trunk_scores) {
+        if *t >= 128 {
+            *p = 0;
+        }
+    }
     Ok(Objects {
         trunks: points(&trunk_scores, depth, camera, cfg)?,
         posts: points(&post_scores, depth, camera, cfg)?,

@@ -18,8 +18,9 @@ use tract_onnx::prelude::*;
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/trunk-seg.onnx");
 
 /// The default working resolution's long side, pixels: a 640×480 frame runs at 256×192, the
-/// shipped model's (`docs/performance.md`). The three-class model of `tools/train/train3.py`
-/// is trained for 192 (`OnnxSegmenter::max_side`).
+/// shipped model's (`docs/performance.md`). The three-class models of `tools/train/train3.py`
+/// are trained for 192, which `OnnxSegmenter::max_side` sets (the bench's
+/// `VINEPILOT_BENCH_SIDE`); the command line runs every model at this default.
 pub const WORKING_MAX_SIDE_PX: u32 = 256;
 
 type Plan = std::sync::Arc<TypedRunnableModel>;
@@ -275,6 +276,10 @@ impl Segmenter for OnnxSegmenter {
         let t = trunk_channel(self.classes) * oh * ow;
         upsample_scores(&prob[t..t + oh * ow], ow, oh, w, h, out);
         Ok(())
+    }
+
+    fn has_post_class(&self) -> bool {
+        self.classes == 3
     }
 
     fn segment_classes(

@@ -1,5 +1,6 @@
-//! The shipped trunk model under tract: its output (all three classes) equals the training
-//! framework's on the saved input within 1e-4.
+//! The shipped trunk model under tract: its output (every channel: one for the shipped
+//! one-class model, three for a three-class one) equals the training framework's on the saved
+//! input within 1e-4.
 use vinepilot_perception::onnx::OnnxSegmenter;
 
 #[test]

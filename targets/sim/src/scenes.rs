@@ -4,11 +4,13 @@
 //! Each scene draws a random vineyard (spacing, aisle width, posts, jitter, missing vines), a
 //! random robot (camera and mount of either robot model), a random pose in the first aisle (looking
 //! along the row, or turned toward it for close-ups like the real thumbnails), and a random
-//! [`Look`]: sun, exposure, fog, motion blur, grass, the soil's and grass's colours, soft or hard
-//! light (a sun low behind the row, deep shadows, glare). A share of the scenes is a summer
-//! row ([`Style`]): a dense canopy with gaps, cordons and canes, posts of wood, concrete and
-//! steel of several widths. Everything comes from the scene's seed, so a scene set is
-//! reproducible. Each scene has a trunk mask and a post mask.
+//! [`Look`]: sun, exposure, fog, motion blur, grass. That is a lab scene ([`SceneKind::Lab`],
+//! exactly the scenes of earlier versions). A field scene ([`SceneKind::Field`]) draws more
+//! after it (so its objects differ from the lab scene of the same number): the soil's and
+//! grass's colours, soft or hard light (a sun low behind the row, deep shadows, glare), and on a
+//! share of the scenes a summer row ([`Style`]): a dense canopy with gaps, cordons and canes,
+//! posts of wood, concrete and steel of several widths. Everything comes from the scene's seed,
+//! so a scene set is reproducible. Each scene has a trunk mask and a post mask.
 
 use super::render::{DepthModel, Image, Look, Renderer, Style, scaled};
 use super::robot::RobotModel;
@@ -286,4 +288,32 @@ mod tests {
         // Field scenes add their draws after the lab scene's, so the two differ.
         assert_ne!(scene(2, 0, &field).rgb, scene(2, 0, &lab).rgb);
     }
+
+    /// FNV-1a over a scene's RGB and trunk mask (a checksum stable across Rust versions).
+    fn fnv(img: &Image) -> u64 {
+        img.rgb
+            .iter()
+            .chain(&img.mask)
+            .fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            })
+    }
+
+    #[test]
+    fn lab_scenes_are_the_shipped_models_training_scenes_bit_for_bit() {
+        // Scenes 0–2 of seed 11, the shipped model's set. The checksums were taken after this
+        // session's renderer changes, whose lab scenes were checked equal to d19de03's (30
+        // scenes, RGB, mask and depth).
+        let lab = SceneOptions {
+            kind: SceneKind::Lab,
+            ..SceneOptions::default()
+        };
+        let got: Vec<u64> = (0..3).map(|i| fnv(&scene(11, i, &lab))).collect();
+        assert_eq!(got, GOLDEN, "{got:x?}");
+    }
+    const GOLDEN: [u64; 3] = [
+        0x9aa7_e8db_e7bb_f4f0,
+        0xda95_04b4_b624_539a,
+        0x88d7_4191_babf_3c3c,
+    ];
 }

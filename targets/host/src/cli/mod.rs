@@ -44,7 +44,8 @@ enum Command {
     #[command(after_help = help::sim())]
     Sim(sim::SimArgs),
     /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
-    /// camera optical frame, quality) and DIR/overlay.png.
+    /// camera optical frame, quality; trellis posts apart, with a three-class model) and
+    /// DIR/overlay.png (trunks green, posts orange).
     #[command(after_help = help::perception())]
     Detect(detect::DetectArgs),
     /// Segment images with the trunk model: DIR/<stem>_mask.png (0 / 255) at each image's size.

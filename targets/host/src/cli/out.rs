@@ -14,6 +14,15 @@ macro_rules! say {
     };
 }
 
+/// Prints one progress line on standard error. Progress only informs: if standard error is
+/// closed or fails, the line is dropped and the work goes on (nothing is lost but the line).
+pub fn progress(line: &str) {
+    let mut err = std::io::stderr().lock();
+    if writeln!(err, "{line}").is_err() {
+        // Deliberately ignored: see above.
+    }
+}
+
 /// Writes `s` to standard output.
 pub fn text(s: &str) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();

@@ -36,8 +36,9 @@ pub struct RenderScenesArgs {
     fog_share: f64,
     /// Share of scenes that are a summer row (dense canopy with gaps, cordons and canes, posts
     /// of wood, concrete and steel), 0–1.
-    #[arg(long, default_value_t = 0.5, value_parser = share)]
-    summer_share: f64,
+    /// Default 0.5; only with --kind field.
+    #[arg(long, value_parser = share)]
+    summer_share: Option<f64>,
     /// `field`: summer rows, soils and grasses, hard light (the three-class trainer's scenes);
     /// `lab`: the scenes of earlier versions, exactly (the shipped one-class model's).
     #[arg(long, value_enum, default_value_t = Kind::Field)]
@@ -56,13 +57,18 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
     let names: Vec<std::ffi::OsString> = (0..a.count)
         .flat_map(|i| vinepilot_sim::scenes::file_names(i).map(Into::into))
         .collect();
+    if matches!(a.kind, Kind::Lab) && a.summer_share.is_some() {
+        return Err(super::error::usage(
+            "--summer-share applies to field scenes: lab scenes have no summer rows (drop it, or use --kind field)",
+        ));
+    }
     let mut paths = Paths::new("render-scenes", a.force);
     paths.out_dir(&a.out, &names)?;
     paths.check()?;
     let opt = vinepilot_sim::scenes::SceneOptions {
         width_px: a.width,
         fog_share: a.fog_share,
-        summer_share: a.summer_share,
+        summer_share: a.summer_share.unwrap_or(0.5),
         kind: match a.kind {
             Kind::Field => vinepilot_sim::scenes::SceneKind::Field,
             Kind::Lab => vinepilot_sim::scenes::SceneKind::Lab,
@@ -71,7 +77,7 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
     let step = (a.count / 20).max(1);
     let mut progress = |done: u64| {
         if done.is_multiple_of(step) || done == a.count {
-            eprintln!("rendered {done}/{} scenes", a.count);
+            super::out::progress(&format!("rendered {done}/{} scenes", a.count));
         }
     };
     vinepilot_sim::scenes::write_set(&a.out, a.seed, a.count, &opt, &mut progress)

@@ -44,12 +44,14 @@ pub fn run(a: &SegEvalArgs) -> Result<(), CliError> {
     crate::say!("trunk IoU        {:.3}", s.iou);
     crate::say!("trunk precision  {:.3}", s.precision);
     crate::say!("trunk recall     {:.3}", s.recall);
-    match (s.post_as_trunk, s.post_iou) {
-        (Some(t), Some(p)) => {
-            crate::say!("posts as trunk   {t:.3} ({} post pixels)", s.post_px);
-            crate::say!("post IoU         {p:.3}");
-        }
-        _ => crate::say!("posts as trunk   - (no post pixels in the masks)"),
+    match s.post_as_trunk {
+        Some(t) => crate::say!("posts as trunk   {t:.3} ({} post pixels)", s.post_px),
+        None => crate::say!("posts as trunk   - (no post pixels in the masks)"),
+    }
+    match s.post_iou {
+        Some(p) => crate::say!("post IoU         {p:.3}"),
+        None if s.post_px > 0 => crate::say!("post IoU         - (the model has no post class)"),
+        None => {}
     }
     crate::say!(
         "instance recall  {:.3} ({} trunks)",

@@ -129,7 +129,8 @@ pub(super) fn draw(f: &Frame, prims: &[Prim], strands: &[Strand]) -> Visible {
             }
         }
     }
-    // Strands: coverage (alpha) and colour per pixel, the nearest drawn over what is behind.
+    // Strands: coverage (alpha) and colour per pixel; the strand covering most of a pixel (the
+    // nearest of equals) is drawn over what is behind it. Strands leave the depth as it is.
     let mut cover = vec![Cover::default(); n];
     let fx = f.cam.fx() as f64;
     for strand in strands {
