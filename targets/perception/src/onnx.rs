@@ -268,14 +268,7 @@ impl Segmenter for OnnxSegmenter {
         "onnx"
     }
     fn segment(&mut self, rgb: &Rgb<'_>, out: &mut [u8]) -> Result<(), String> {
-        let (w, h) = (rgb.width as usize, rgb.height as usize);
-        if out.len() != w * h {
-            return Err("output buffer size does not match the image".into());
-        }
-        let (prob, oh, ow) = self.run_frame(rgb)?;
-        let t = trunk_channel(self.classes) * oh * ow;
-        upsample_scores(&prob[t..t + oh * ow], ow, oh, w, h, out);
-        Ok(())
+        self.scores(rgb, out, None)
     }
 
     fn has_post_class(&self) -> bool {
@@ -288,18 +281,33 @@ impl Segmenter for OnnxSegmenter {
         trunk: &mut [u8],
         post: &mut [u8],
     ) -> Result<(), String> {
+        self.scores(rgb, trunk, Some(post))
+    }
+}
+
+impl OnnxSegmenter {
+    /// The network on `rgb`: trunk scores into `trunk`, and post scores into `post` if asked
+    /// (all 0 for a model without a post class). Only the planes asked for are scaled back.
+    fn scores(
+        &mut self,
+        rgb: &Rgb<'_>,
+        trunk: &mut [u8],
+        post: Option<&mut [u8]>,
+    ) -> Result<(), String> {
         let (w, h) = (rgb.width as usize, rgb.height as usize);
-        if trunk.len() != w * h || post.len() != w * h {
+        if trunk.len() != w * h || post.as_ref().is_some_and(|p| p.len() != w * h) {
             return Err("output buffer size does not match the image".into());
         }
         let (prob, oh, ow) = self.run_frame(rgb)?;
         let plane = oh * ow;
         let t = trunk_channel(self.classes) * plane;
         upsample_scores(&prob[t..t + plane], ow, oh, w, h, trunk);
-        if self.classes == 3 {
-            upsample_scores(&prob[2 * plane..3 * plane], ow, oh, w, h, post);
-        } else {
-            post.fill(0);
+        match post {
+            Some(p) if self.classes == 3 => {
+                upsample_scores(&prob[2 * plane..3 * plane], ow, oh, w, h, p)
+            }
+            Some(p) => p.fill(0),
+            None => {}
         }
         Ok(())
     }
