@@ -16,7 +16,7 @@
 //! nalgebra is built with `libm-force`, so rotations give the same bits on every target.
 
 use core::f32::consts::PI;
-use nalgebra::{Isometry3, Point3 as NaPoint3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3 as NaPoint3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// A coordinate frame of REP 105 that the core knows about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -271,6 +271,46 @@ impl Transform {
         body.then_after(optical)
     }
 
+    /// A transform from translation `xyz` (metres) and the unit quaternion `xyzw` (the
+    /// rotation's vector part x, y, z and scalar part w), as a ROS `geometry_msgs/Transform`
+    /// carries it. A quaternion whose norm is within 1e-5 of 1 is taken as it is, so
+    /// [`Transform::quaternion`] gives back the same bits; one further from unit (but not
+    /// zero) is normalised.
+    pub fn from_xyz_quaternion(
+        from: Frame,
+        to: Frame,
+        xyz: [f32; 3],
+        xyzw: [f32; 4],
+    ) -> Result<Self, GeometryError> {
+        if !xyz.iter().chain(xyzw.iter()).all(|v| v.is_finite()) {
+            return Err(GeometryError::NonFinite);
+        }
+        let [qx, qy, qz, qw] = xyzw;
+        let q = Quaternion::new(qw, qx, qy, qz);
+        let n = libm::sqrtf(qx * qx + qy * qy + qz * qz + qw * qw);
+        if n <= 1e-6 || !n.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        let rotation = if libm::fabsf(n - 1.0) <= 1e-5 {
+            UnitQuaternion::new_unchecked(q)
+        } else {
+            UnitQuaternion::from_quaternion(q)
+        };
+        let [x, y, z] = xyz;
+        Ok(Self {
+            iso: Isometry3::from_parts(Translation3::new(x, y, z), rotation),
+            from,
+            to,
+        })
+    }
+
+    /// The rotation as a unit quaternion `[x, y, z, w]` (see
+    /// [`Transform::from_xyz_quaternion`]).
+    pub fn quaternion(&self) -> [f32; 4] {
+        let q = self.iso.rotation.quaternion();
+        [q.i, q.j, q.k, q.w]
+    }
+
     /// The source frame.
     pub const fn from_frame(&self) -> Frame {
         self.from
@@ -328,6 +368,41 @@ mod tests {
 
     fn close(a: f32, b: f32, tol: f32) -> bool {
         (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn a_transform_survives_its_quaternion_bit_for_bit() {
+        let m = Transform::camera_mount([0.6, 0.0, 0.75], 0.2).unwrap();
+        let back = Transform::from_xyz_quaternion(
+            Frame::CameraOptical,
+            Frame::BaseLink,
+            m.translation(),
+            m.quaternion(),
+        )
+        .unwrap();
+        assert_eq!(back, m);
+        // Far from unit: normalised; zero or non-finite: refused.
+        let t = Transform::from_xyz_quaternion(
+            Frame::BaseLink,
+            Frame::Odom,
+            [0.0; 3],
+            [0.0, 0.0, 0.0, 2.0],
+        )
+        .unwrap();
+        assert_eq!(t.quaternion(), [0.0, 0.0, 0.0, 1.0]);
+        assert!(
+            Transform::from_xyz_quaternion(Frame::BaseLink, Frame::Odom, [0.0; 3], [0.0; 4])
+                .is_err()
+        );
+        assert!(
+            Transform::from_xyz_quaternion(
+                Frame::BaseLink,
+                Frame::Odom,
+                [f32::NAN, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0]
+            )
+            .is_err()
+        );
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! outputs ([`run`]), `report.json` ([`report`]) and `map.svg` ([`map`]), recorded event logs
 //! and their replay ([`vplog`]), and the `demo` ([`demo`]).
 
+pub mod bag;
 pub mod cli;
 pub mod demo;
 pub mod map;

@@ -222,3 +222,100 @@ pub fn draw(
     root.present()?;
     Ok(())
 }
+
+/// `vinepilot bag`'s `map.svg`: the same top view without ground truth: the recorded path,
+/// the confirmed trunks, the row line and the goals, in `odom`.
+pub fn draw_bag(path: &Path, r: &vinepilot_rosbag::summary::BagReport) -> DrawResult {
+    register_font();
+    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let pts = r
+        .path_m
+        .iter()
+        .map(|p| (f64::from(p[0]), f64::from(p[1])))
+        .chain(
+            r.trunks
+                .iter()
+                .map(|t| (f64::from(t.x_m), f64::from(t.y_m))),
+        )
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (x0, x1, y0, y1) = pts.fold(
+        (f64::MAX, f64::MIN, f64::MAX, f64::MIN),
+        |(a, b, c, d), (x, y)| (a.min(x), b.max(x), c.min(y), d.max(y)),
+    );
+    let (x0, x1, y0, y1) = if x0 <= x1 {
+        (
+            (x0 - 1.0).max(-1e5),
+            (x1 + 1.0).min(1e5),
+            (y0 - 1.0).max(-1e5),
+            (y1 + 1.0).min(1e5),
+        )
+    } else {
+        (-1.0, 1.0, -1.0, 1.0)
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "vinepilot bag: top view in odom (no ground truth)",
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1.max(y0 + 1.0))?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    let trunk_c = RGBColor(30, 80, 200);
+    chart
+        .draw_series(r.trunks.iter().map(|t| {
+            Circle::new(
+                (f64::from(t.x_m), f64::from(t.y_m)),
+                3 + (f64::from(t.spread_m) * 200.0).min(12.0) as i32,
+                trunk_c.stroke_width(2),
+            )
+        }))?
+        .label("confirmed trunks (radius: spread)")
+        .legend(move |(x, y)| Circle::new((x, y), 5, trunk_c.stroke_width(2)));
+    if let Some([ox, oy, dx, dy]) = r.row {
+        let (ox, oy, dx, dy) = (f64::from(ox), f64::from(oy), f64::from(dx), f64::from(dy));
+        let l = (x1 - x0).max(y1 - y0);
+        let row_c = RGBColor(200, 60, 160);
+        chart
+            .draw_series(LineSeries::new(
+                [(ox - dx * l, oy - dy * l), (ox + dx * l, oy + dy * l)],
+                row_c.stroke_width(1),
+            ))?
+            .label("fitted row line")
+            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], row_c));
+    }
+    let goal_c = RGBColor(220, 30, 30);
+    chart
+        .draw_series(r.goals.iter().map(|g| {
+            Cross::new(
+                (f64::from(g.x_m), f64::from(g.y_m)),
+                6,
+                goal_c.stroke_width(2),
+            )
+        }))?
+        .label("waypoints")
+        .legend(move |(x, y)| Cross::new((x, y), 5, goal_c.stroke_width(2)));
+    let odom_c = RGBColor(240, 140, 0);
+    chart
+        .draw_series(LineSeries::new(
+            r.path_m.iter().map(|p| (f64::from(p[0]), f64::from(p[1]))),
+            odom_c.stroke_width(2),
+        ))?
+        .label("recorded path (odometry)")
+        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], odom_c));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

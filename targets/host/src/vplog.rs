@@ -180,27 +180,79 @@ impl vinepilot_sim::EventSink for Recorder {
     }
 }
 
-/// `sim --record`: runs the first trial of `spec` again with a recorder and writes the log to
-/// `path` (the trial is a pure function of scenario, configuration and seed, so it is the same
-/// trial the report counted). Returns a line for the user.
-pub fn record_first_trial(spec: &crate::run::RunSpec<'_>, path: &Path) -> Result<String, String> {
+/// Where `sim` writes the recordings of its first trial: `--record`'s event log, `--bag`'s
+/// rosbag2 MCAP, and the Foxglove MCAP.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Recordings<'p> {
+    /// The `.vplog`.
+    pub vplog: Option<&'p Path>,
+    /// The rosbag2 MCAP.
+    pub bag: Option<&'p Path>,
+    /// The Foxglove MCAP.
+    pub foxglove: Option<&'p Path>,
+}
+
+/// `sim --record / --bag / --foxglove`: runs the first trial of `spec` again with the
+/// recorders asked for and writes them (the trial is a pure function of scenario,
+/// configuration and seed, so it is the same trial the report counted). Returns a line for
+/// the user.
+pub fn record_first_trial(
+    spec: &crate::run::RunSpec<'_>,
+    to: Recordings<'_>,
+) -> Result<String, String> {
+    use vinepilot_rosbag::{
+        decisions::Decisions,
+        record::Recording,
+        write::{BagWriter, SimBag},
+    };
     let cfg = crate::run::config_for(spec.scenario, spec.config);
     let mut rec = Recorder::new(cfg);
     let seed = crate::run::trial_seed(spec.seed, 0);
-    vinepilot_sim::run_trial_recorded(
+    let bag = to
+        .bag
+        .map(|p| BagWriter::create(p).map(SimBag::new))
+        .transpose()?;
+    let view = to.foxglove.map(Decisions::create).transpose()?;
+    let mut tap = Recording::new(bag, view);
+    vinepilot_sim::run_trial_tapped(
         spec.scenario,
         &cfg,
         seed,
         Some(crate::run::SHIPPED),
-        Some(&mut rec),
+        to.vplog
+            .is_some()
+            .then_some(&mut rec as &mut dyn vinepilot_sim::EventSink),
+        Some(&mut tap),
     )?;
-    let events = rec.events();
-    let bytes = rec.finish()?;
-    std::fs::write(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let (messages, frames) = tap.bag.as_ref().map_or((0, 0), |b| (b.messages, b.frames));
+    tap.finish()?;
+    let mut said = Vec::new();
+    if let Some(path) = to.vplog {
+        let events = rec.events();
+        let bytes = rec.finish()?;
+        std::fs::write(path, &bytes)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        said.push(format!(
+            "{events} events, {} bytes, in {}",
+            bytes.len(),
+            path.display()
+        ));
+    }
+    if let Some(p) = to.bag {
+        said.push(format!(
+            "a rosbag2 MCAP of {messages} messages ({frames} camera frames) in {}",
+            p.display()
+        ));
+    }
+    if let Some(p) = to.foxglove {
+        said.push(format!(
+            "what the navigator saw and decided in {}",
+            p.display()
+        ));
+    }
     Ok(format!(
-        "recorded trial 0 (seed {seed}): {events} events, {} bytes, in {}",
-        bytes.len(),
-        path.display()
+        "recorded trial 0 (seed {seed}): {}",
+        said.join("; ")
     ))
 }
 

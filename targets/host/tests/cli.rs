@@ -121,6 +121,13 @@ fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
             "--trials",
         ),
         ("replay", vec!["replay", m, "--out", o], "missing.png"),
+        ("bag", vec!["bag", m, "--out", o], "missing.png"),
+        ("bag (value)", vec!["bag", m, "--task-s=-1"], "--task-s"),
+        (
+            "sim --bag (oracle)",
+            vec!["sim", "--bag", m, "--out", o],
+            "render",
+        ),
         (
             "detect",
             vec![

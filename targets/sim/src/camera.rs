@@ -32,6 +32,10 @@ pub struct Camera<'d> {
     pub overflowed: u32,
     /// Frames that held more than [`FRAME_CAPACITY`].
     pub frames_over: u32,
+    /// The last frame's rendered image and trunk points (the `render` detector), for a
+    /// recording.
+    image: Option<crate::render::Image>,
+    trunks: Vec<vinepilot_vision::TrunkPoint>,
 }
 
 /// One frame as the navigator gets it.
@@ -40,6 +44,10 @@ pub struct Shot<'b> {
     pub batch: &'b [Observation],
     /// The frame had valid depth.
     pub depth_ok: bool,
+    /// The rendered image the detector ran on (`render` detector only).
+    pub image: Option<&'b crate::render::Image>,
+    /// The trunk points the detector found in it (`render` detector only).
+    pub trunks: &'b [vinepilot_vision::TrunkPoint],
 }
 
 impl<'d> Camera<'d> {
@@ -52,6 +60,8 @@ impl<'d> Camera<'d> {
             batch: Vec::new(),
             overflowed: 0,
             frames_over: 0,
+            image: None,
+            trunks: Vec::new(),
         }
     }
 
@@ -68,7 +78,7 @@ impl<'d> Camera<'d> {
             self.detector.frame(t, truth, odom, rng)
         };
         let mut lost = 0u32;
-        for o in frame.observations {
+        for o in frame.observations.iter().copied() {
             if self.feed.inner_mut().push(o).is_err() {
                 lost = lost.saturating_add(1);
             }
@@ -88,9 +98,13 @@ impl<'d> Camera<'d> {
         if lost > 0 {
             self.frames_over = self.frames_over.saturating_add(1);
         }
+        self.image = frame.image;
+        self.trunks = frame.trunks;
         Shot {
             batch: &self.batch,
             depth_ok: frame.depth_ok,
+            image: self.image.as_ref(),
+            trunks: &self.trunks,
         }
     }
 

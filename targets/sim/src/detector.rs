@@ -41,6 +41,11 @@ pub struct Frame {
     pub depth_ok: bool,
     /// Indices (into the truth) of the objects detected, for the map.
     pub seen: Vec<usize>,
+    /// The `render` detector's image of the frame (`None` for the oracle), for a recording.
+    pub image: Option<crate::render::Image>,
+    /// The `render` detector's trunk points in the image (empty for the oracle), for a
+    /// recording's overlay.
+    pub trunks: Vec<vinepilot_vision::TrunkPoint>,
 }
 
 impl Frame {
@@ -50,6 +55,8 @@ impl Frame {
             observations: Vec::new(),
             depth_ok,
             seen: Vec::new(),
+            image: None,
+            trunks: Vec::new(),
         }
     }
 }

@@ -35,4 +35,4 @@ pub use rendered::MakeDetector;
 pub use rng::Rng;
 pub use score::describe;
 pub use score::{GoalRecord, Injected, Trial, VineResult};
-pub use trial::{EventSink, STEP_MS, run_trial, run_trial_recorded};
+pub use trial::{EventSink, Press, STEP_MS, Tap, run_trial, run_trial_recorded, run_trial_tapped};

@@ -24,7 +24,7 @@ use vinepilot_core::geometry::{Point3, Transform};
 use vinepilot_core::instance;
 use vinepilot_core::observation::CameraPose;
 use vinepilot_core::{Instant, Observation, Pose2};
-use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector};
+use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint};
 
 /// Makes the frame detector that the `render` detector runs on its images, one per trial, for
 /// a camera with these intrinsics (the rendered image's own size).
@@ -56,6 +56,52 @@ pub struct RenderStats {
     pub truth_instances: u64,
     /// Of those, the ones with a detection's reference pixel inside their box (±2 px).
     pub truth_found: u64,
+}
+
+/// A frame's trunk points turned into observations (see [`to_observations`]).
+#[derive(Debug, Default)]
+pub struct Kept {
+    /// The observations in `odom`, in the order of the points.
+    pub observations: Vec<Observation>,
+    /// For each observation, the index of its trunk point.
+    pub points: Vec<usize>,
+    /// Points dropped as farther than the trunk range.
+    pub beyond_range: u64,
+    /// Points whose transform into `odom` failed (a non-finite point).
+    pub unmappable: u64,
+}
+
+/// The end of paper step 1, as the `render` detector and `vinepilot bag` both do it: the
+/// trunk points that a detector found in a frame taken at `t` (camera optical frame) become
+/// observations in `odom` through the camera's pose `cam_pose`. Points farther than
+/// `trunk_range_m` metres are dropped and counted (at 256 px the trunks further along the row
+/// merge into blobs whose depth lands between the rows).
+pub fn to_observations(
+    trunks: &[TrunkPoint],
+    cam_pose: &CameraPose,
+    t: Instant,
+    trunk_range_m: f64,
+) -> Kept {
+    let mut kept = Kept::default();
+    for (k, tp) in trunks.iter().enumerate() {
+        if f64::from(tp.depth_m) > trunk_range_m {
+            kept.beyond_range += 1;
+            continue;
+        }
+        let p = Point3::new(tp.xyz_m[0], tp.xyz_m[1], tp.xyz_m[2]);
+        let Ok(q) = cam_pose.to_odom(p) else {
+            kept.unmappable += 1;
+            continue;
+        };
+        kept.observations.push(Observation {
+            position: q.xy(),
+            time: t,
+            quality: tp.quality,
+            support_px: tp.depth_support_px,
+        });
+        kept.points.push(k);
+    }
+    kept
 }
 
 /// The rendered-image detector.
@@ -100,6 +146,11 @@ impl<'a> Rendered<'a> {
             },
             stats: RenderStats::default(),
         })
+    }
+
+    /// The intrinsics of the rendered images.
+    pub fn camera(&self) -> &Intrinsics {
+        &self.cam
     }
 
     /// The index of the object nearest to world point (`x`, `y`), if within [`ATTRIBUTION_M`].
@@ -151,7 +202,6 @@ impl Detector for Rendered<'_> {
         else {
             return f;
         };
-        let trunks = found.trunks;
         // Instance recall against the true mask.
         let n = img.mask.len();
         let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
@@ -167,26 +217,18 @@ impl Detector for Rendered<'_> {
             for g in &truth.items {
                 self.stats.truth_instances += 1;
                 let b = g.bbox;
-                if trunks.iter().any(|t| {
+                if found.trunks.iter().any(|t| {
                     t.u + 2 >= b.x0 && t.u <= b.x1 + 2 && t.v + 2 >= b.y0 && t.v <= b.y1 + 2
                 }) {
                     self.stats.truth_found += 1;
                 }
             }
         }
-        for tp in trunks {
-            if f64::from(tp.depth_m) > self.camera.trunk_range_m {
-                self.stats.beyond_range += 1;
-                continue;
-            }
+        let kept = to_observations(&found.trunks, &cam_pose, t, self.camera.trunk_range_m);
+        self.stats.beyond_range += kept.beyond_range;
+        for &k in &kept.points {
+            let tp = &found.trunks[k];
             let p = Point3::new(tp.xyz_m[0], tp.xyz_m[1], tp.xyz_m[2]);
-            let Ok(q) = cam_pose.to_odom(p) else { continue };
-            f.observations.push(Observation {
-                position: q.xy(),
-                time: t,
-                quality: tp.quality,
-                support_px: tp.depth_support_px,
-            });
             if let Ok(w) = true_pose.to_odom(p) {
                 match self.attribute(w.x as f64, w.y as f64) {
                     Some(i) => {
@@ -201,6 +243,9 @@ impl Detector for Rendered<'_> {
                 }
             }
         }
+        f.observations = kept.observations;
+        f.trunks = found.trunks;
+        f.image = Some(img);
         f
     }
 }

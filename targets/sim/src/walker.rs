@@ -31,6 +31,10 @@ pub struct Walker {
     /// A slip in progress: control steps left, and the odometry's change per step (x, y
     /// metres, yaw radians).
     pub(crate) slip: Option<(u32, (f64, f64, f64))>,
+    /// The odometry's velocity over the last control step, in the body frame: forward and
+    /// left metres per second, yaw radians per second; zero once it stands (a goal reached,
+    /// failed or stopped). What a ROS odometry's twist reports.
+    pub twist: [f64; 3],
 }
 
 impl Walker {
@@ -50,6 +54,7 @@ impl Walker {
             yaw_bias_per_m,
             rng: own,
             slip: None,
+            twist: [0.0; 3],
         }
     }
 
@@ -60,6 +65,7 @@ impl Walker {
     /// Moves for `dt_s` seconds toward the target: the odometry reaches it, the true pose
     /// follows with the odometry's scale and heading errors.
     pub(crate) fn update(&mut self, dt_s: f64) {
+        self.twist = [0.0; 3];
         if self.status != MotionStatus::Moving {
             return;
         }
@@ -117,6 +123,8 @@ impl Walker {
         if dist - step < 1e-6 && (dyaw - turn).abs() < 1e-6 {
             self.status = MotionStatus::Reached;
             self.target = None;
+        } else if dt_s > 0.0 {
+            self.twist = [bx / dt_s, by / dt_s, turn / dt_s];
         }
     }
 
@@ -175,6 +183,7 @@ impl Locomotion for Walker {
     }
     fn stop(&mut self) -> Result<(), ErrorKind> {
         self.target = None;
+        self.twist = [0.0; 3];
         self.status = MotionStatus::Idle;
         Ok(())
     }

@@ -6,8 +6,10 @@
 //!   two commands share one build of tract), rustdoc `-D warnings` of the no_std crates, the
 //!   workspace tests (release), the
 //!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
-//!   defmt build and of the firmware image), `cargo xtask qemu`, `cargo xtask size`, and runs
-//!   of `vinepilot demo` and `vinepilot sim` (2 trials of the default scenario, into
+//!   defmt build and of the firmware image), `cargo xtask qemu`, `cargo xtask size`, the Python
+//!   readers (a virtual environment in `target/py-readers` with the `mcap` package and its ROS 2
+//!   and protobuf decoders, from PyPI, decoding every MCAP the test step's bag tests wrote), and
+//!   runs of `vinepilot demo` and `vinepilot sim` (2 trials of the default scenario, into
 //!   `target/xtask-sim/`) with the binary the test step built. Every step runs even if an
 //!   earlier one failed; the summary lists each with its time, and the exit code is 1 if any
 //!   failed.
@@ -24,6 +26,7 @@ mod imports;
 
 use firmware::THUMB;
 use std::io::{BufRead, BufReader};
+use std::path::Path;
 use std::process::{Command, ExitCode, Stdio};
 use std::time::Instant;
 
@@ -86,7 +89,29 @@ fn thumb_step(name: &'static str, cmd: &'static str, defmt: bool, tail: &[&'stat
     }
 }
 
+/// The virtual environment of the Python readers (`cargo xtask ci` makes it).
+fn py_venv() -> String {
+    firmware::target_dir()
+        .join("py-readers")
+        .display()
+        .to_string()
+}
+/// The MCAPs the test step's bag tests write under target/tmp, read back in Python.
+const READER_FILES: &[&str] = &[
+    "bag-round-trip/run.mcap",
+    "bag-round-trip/sim/vinepilot.mcap",
+    "bag-round-trip/bag/vinepilot.mcap",
+    "bag-rosbags/out/vinepilot.mcap",
+];
+/// The readers, pinned (FACTS.md: checked on these machines).
+const PY_PACKAGES: &[&str] = &[
+    "mcap==1.6.0",
+    "mcap-ros2-support==0.6.0",
+    "mcap-protobuf-support==0.6.0",
+];
+
 fn ci_steps() -> Vec<Step> {
+    let tmp = firmware::target_dir().join("tmp");
     vec![
         step("fmt", &["fmt", "--all", "--", "--check"]),
         step("imports", &["xtask", "imports"]),
@@ -147,6 +172,39 @@ fn ci_steps() -> Vec<Step> {
         step("qemu", &["xtask", "qemu"]),
         step("size", &["xtask", "size"]),
         host_step("demo", &["demo"]),
+        // Readers vinepilot did not write: the Python `mcap` package (with its ROS 2 and
+        // protobuf decoders) decodes every channel of the MCAPs the bag round trip of the test
+        // step wrote (`targets/host/tests/bag.rs`, under target/tmp).
+        Step {
+            program: Some("python3".into()),
+            hint: "python3 with venv is needed (Debian: apt-get install python3-venv)",
+            ..step("py venv", &[])
+        }
+        .with_args(&["-m", "venv", &py_venv()], &[]),
+        Step {
+            program: Some(Path::new(&py_venv()).join("bin/pip")),
+            hint: "pip installs the readers from PyPI",
+            ..step("py readers install", &[])
+        }
+        .with_args(
+            &["install", "-q", "--disable-pip-version-check"],
+            PY_PACKAGES,
+        ),
+        Step {
+            program: Some(Path::new(&py_venv()).join("bin/python")),
+            hint: "the test step's bag round trip writes these files",
+            ..step("mcap readers", &[])
+        }
+        .with_args(
+            &["tests/readers/check_mcap.py"],
+            &READER_FILES
+                .iter()
+                .map(|f| tmp.join(f).display().to_string())
+                .collect::<Vec<_>>()
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+        ),
         host_step(
             "sim",
             // The xtask's own work folder (its files are replaced on every run).

@@ -56,6 +56,18 @@ pub fn replay() -> String {
     ))
 }
 
+/// `vinepilot bag --help`.
+pub fn bag() -> String {
+    with(format!(
+        "Defaults: the RealSense ROS 2 wrapper's topics, nav_msgs odometry on /odom, the mount from /tf_static (base_link to the camera info's frame), Start at the first pose unless the bag has {op}. Arrival (--arrival): pass for a recording walked without vinepilot, rest for one of a robot that walked to vinepilot's goals (sim --bag's).\n\nLimits (docs/limits.md): MCAP records (a chunk or a message) up to {rec} MiB; up to {ahead} colour and depth images ({gib} GiB) read ahead of the one due (images out of stamp order in the file); poses interpolated across gaps of up to {gap} s.",
+        op = vinepilot_rosbag::topics::OPERATOR,
+        rec = vinepilot_rosbag::read::MAX_RECORD_BYTES >> 20,
+        ahead = vinepilot_rosbag::replay::MAX_PENDING_IMAGES,
+        gib = vinepilot_rosbag::replay::MAX_PENDING_BYTES >> 30,
+        gap = vinepilot_rosbag::tf::MAX_POSE_GAP_S,
+    ))
+}
+
 /// `vinepilot render-scenes --help`.
 pub fn render_scenes() -> String {
     let (lo, hi) = super::render_scenes::WIDTH_PX;
@@ -96,5 +108,9 @@ mod tests {
         assert!(perception().contains(&image::MAX_IMAGE_SIDE.to_string()));
         assert!(replay().contains(&format!("{} MiB", crate::vplog::MAX_LOG_BYTES >> 20)));
         assert!(sim().contains("--force"));
+        assert!(bag().contains(&format!(
+            "{} MiB",
+            vinepilot_rosbag::read::MAX_RECORD_BYTES >> 20
+        )));
     }
 }

@@ -9,6 +9,7 @@
 //! output path that cannot be used) and nothing was done; **1** when the work itself failed
 //! on valid input (a write failing part-way, a model failing on an image); **0** on success.
 
+mod bag;
 mod demo;
 mod detect;
 pub mod error;
@@ -43,6 +44,10 @@ enum Command {
     /// robot.
     #[command(after_help = help::sim())]
     Sim(sim::SimArgs),
+    /// Run the perception and the navigator on a rosbag2 MCAP recording: write DIR/report.json,
+    /// DIR/map.svg, DIR/vinepilot.mcap (open it in Foxglove) and DIR/events.vplog.
+    #[command(after_help = help::bag())]
+    Bag(bag::BagArgs),
     /// Find the trunks in one RGB-D frame: write DIR/trunks.json (pixel, depth, 3-D point in the
     /// camera optical frame, quality; trellis posts apart, with a three-class model) and
     /// DIR/overlay.png (trunks green, posts orange).
@@ -78,6 +83,7 @@ enum Command {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Sim(a) => sim::run(&a),
+        Command::Bag(a) => bag::run(&a),
         Command::Detect(a) => detect::run(&a),
         Command::Segment(a) => segment::run(&a),
         Command::SegEval(a) => seg_eval::run(&a),

@@ -51,6 +51,16 @@ pub struct SimArgs {
     /// (`.vplog`), for `vinepilot replay` and the firmware.
     #[arg(long, value_name = "FILE", conflicts_with = "compare")]
     record: Option<PathBuf>,
+    /// Also record the run's first trial as a rosbag2 MCAP (`render` scenarios): colour, aligned
+    /// depth and camera info on the RealSense wrapper's topics, odometry, TF, the operator's
+    /// presses and the ground truth; `vinepilot bag` reads it back. Also writes
+    /// DIR/vinepilot.mcap.
+    #[arg(long, value_name = "FILE", conflicts_with = "compare")]
+    bag: Option<PathBuf>,
+    /// Also write DIR/vinepilot.mcap: what the navigator saw and decided in the first trial,
+    /// for Foxglove (`docs/foxglove.md`).
+    #[arg(long, conflicts_with = "compare")]
+    foxglove: bool,
 }
 
 /// Runs `vinepilot sim`.
@@ -64,7 +74,8 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
     };
     // Both methods with --compare, and the recorded trial once more with --record.
     let trials = a.trials.unwrap_or(sc.trials);
-    let planned = trials * if a.compare { 2 } else { 1 } + u32::from(a.record.is_some());
+    let again = a.record.is_some() || a.bag.is_some() || a.foxglove;
+    let planned = trials * if a.compare { 2 } else { 1 } + u32::from(again);
     sc.check_work(planned)
         .map_err(|e| usage(format!("--scenario {shown}: {e}")))?;
     let dir_of = |p: Method| {
@@ -82,11 +93,25 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
         // The parent of paper/ and robust/ is made and marked as well.
         paths.out_dir(&a.out, &[])?;
     }
+    if a.bag.is_some() && sc.camera.detector != scenario::DetectorKind::Render {
+        return Err(usage(format!(
+            "--bag records the camera's images, which only a `render` scenario makes; {} uses the oracle (try --scenario field-row-rendered)",
+            sc.name
+        )));
+    }
+    let foxglove = a.bag.is_some() || a.foxglove;
     for &p in &methods {
-        paths.out_dir(&dir_of(p), &["report.json".into(), "map.svg".into()])?;
+        let mut names = vec!["report.json".into(), "map.svg".into()];
+        if foxglove {
+            names.push("vinepilot.mcap".into());
+        }
+        paths.out_dir(&dir_of(p), &names)?;
     }
     if let Some(r) = &a.record {
         paths.out_file("--record", r)?;
+    }
+    if let Some(b) = &a.bag {
+        paths.out_file("--bag", b)?;
     }
     paths.check()?;
     let mut reports = Vec::new();
@@ -105,8 +130,14 @@ pub fn run(a: &SimArgs) -> Result<(), CliError> {
         let dir = dir_of(p);
         run::write_outputs(&dir, &report, &trials).map_err(runtime)?;
         reports.push((report, dir));
-        if let Some(path) = &a.record {
-            let msg = crate::vplog::record_first_trial(&spec, path).map_err(runtime)?;
+        if again {
+            let fox = foxglove.then(|| dir_of(p).join("vinepilot.mcap"));
+            let to = crate::vplog::Recordings {
+                vplog: a.record.as_deref(),
+                bag: a.bag.as_deref(),
+                foxglove: fox.as_deref(),
+            };
+            let msg = crate::vplog::record_first_trial(&spec, to).map_err(runtime)?;
             crate::say!("{msg}");
         }
     }

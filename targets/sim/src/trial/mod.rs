@@ -22,7 +22,7 @@
 mod fed;
 mod steps;
 
-pub use fed::EventSink;
+pub use fed::{EventSink, Press, Tap};
 pub use steps::STEP_MS;
 
 use crate::detector::{Detector, Oracle};
@@ -57,6 +57,20 @@ pub fn run_trial_recorded(
     make: Option<MakeDetector<'_>>,
     rec: Option<&mut dyn EventSink>,
 ) -> Result<Trial, String> {
+    run_trial_tapped(scenario, cfg, seed, make, rec, None)
+}
+
+/// [`run_trial_recorded`], also showing `tap` the robot's odometry, the operator's presses and
+/// the camera's frames (a rosbag2 recording of the trial). The trial is the same with or
+/// without either.
+pub fn run_trial_tapped<'r>(
+    scenario: &Scenario,
+    cfg: &Config,
+    seed: u64,
+    make: Option<MakeDetector<'_>>,
+    rec: Option<&'r mut dyn EventSink>,
+    mut tap: Option<&'r mut dyn Tap>,
+) -> Result<Trial, String> {
     let mut rng = Rng::new(seed);
     let truth = Truth::build(&scenario.world, &mut rng.fork());
     let model = robot_model(scenario);
@@ -84,13 +98,19 @@ pub fn run_trial_recorded(
             )?)
         }
     };
+    if let Some(tap) = tap.as_deref_mut() {
+        // The `render` detector's images are the robot camera's, scaled (`Rendered::camera`).
+        let cam = (scenario.camera.detector == DetectorKind::Render)
+            .then(|| crate::render::scaled(&model.camera, scenario.camera.render_width_px));
+        tap.begin(&model.mount(), cam.as_ref(), &truth);
+    }
     let mut run = Run::new(
         scenario,
         cfg,
         seed,
         &truth,
         (walker, detector, rng),
-        Fed { nav, rec },
+        Fed { nav, rec, tap },
     );
     run.start();
     for k in 0..run.max_steps {

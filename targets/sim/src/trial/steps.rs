@@ -1,7 +1,7 @@
 //! The named steps of one control step of a trial (the loop is in [`super::run_trial_recorded`]):
 //! act on the commands, the row's end, advance time, fire the faults, sense, progress, sample.
 
-use super::fed::Fed;
+use super::fed::{Fed, Press};
 use crate::camera::Camera;
 use crate::detector::Detector;
 use crate::driver::{self, Heard};
@@ -133,13 +133,26 @@ impl<'a, 'r> Run<'a, 'r> {
     pub(super) fn feed_pose(&mut self) {
         let t = self.now();
         let heard = driver::pose(self.body.pose_at(t));
+        let fed = match heard.event {
+            Some(Event::Pose(p)) => Some(p),
+            _ => None,
+        };
         self.hear(heard);
+        let Fed { nav, tap, .. } = &mut self.nav;
+        if let (Some(p), Some(tap)) = (fed, tap.as_deref_mut()) {
+            let w = self.body.inner();
+            tap.odometry(t, p, w.twist, w.truth, nav);
+        }
     }
 
     /// The operator presses `Start` where the robot stands.
     pub(super) fn start(&mut self) {
         self.feed_pose();
         self.feed(&Event::Start);
+        let t = self.now();
+        if let Some(tap) = self.nav.tap.as_deref_mut() {
+            tap.press(t, Press::Start);
+        }
     }
 
     /// Acts on the navigator's commands through the hal devices; what they refuse is fed back
@@ -239,7 +252,12 @@ impl<'a, 'r> Run<'a, 'r> {
                     (f.dx_m, f.dy_m, f.dyaw_rad),
                     (f.duration() * 1000.0 / STEP_MS as f64).round() as u32,
                 ),
-                FaultKind::Estop => self.feed(&Event::EStop),
+                FaultKind::Estop => {
+                    if let Some(tap) = self.nav.tap.as_deref_mut() {
+                        tap.press(self.clock.now(), Press::EStop);
+                    }
+                    self.feed(&Event::EStop);
+                }
             }
         }
         self.body.inner_mut().slip_step();
@@ -268,6 +286,10 @@ impl<'a, 'r> Run<'a, 'r> {
             depth_ok: shot.depth_ok,
         };
         self.cmds.extend_from_slice(self.nav.step(t, &event));
+        let Fed { nav, tap, .. } = &mut self.nav;
+        if let Some(tap) = tap.as_deref_mut() {
+            tap.frame(t, shot.image, shot.trunks, nav);
+        }
     }
 
     /// The walking controller's and the tool's progress reports.

@@ -1,0 +1,332 @@
+//! What `vinepilot bag` found and decided, as it goes ([`Outcome`]) and as `report.json`
+//! ([`BagReport`], schema `vinepilot.bag.v1`, `docs/report.md`): the frames and why any was
+//! skipped, the detections, the goals with their stamps, the states with their reasons, the
+//! confirmed trunks and the row.
+
+use crate::msgs::CameraInfo;
+use crate::read::{Index, TopicInfo, Topics};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use vinepilot_core::Navigator;
+use vinepilot_core::cluster::Visit;
+use vinepilot_core::geometry::Transform;
+use vinepilot_core::mission::Status;
+use vinepilot_core::waypoint::Goal;
+use vinepilot_sim::rendered::Kept;
+
+/// A goal the navigator sent.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GoalOut {
+    /// Seconds after the first pose.
+    pub t_s: f64,
+    /// Position in `odom`, metres.
+    pub x_m: f32,
+    /// Position in `odom`, metres.
+    pub y_m: f32,
+    /// Heading, radians.
+    pub yaw_rad: f32,
+    /// The trunk it serves (`None`: a walk ahead).
+    pub trunk: Option<u32>,
+}
+
+/// A state the navigator entered.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StateOut {
+    /// Seconds after the first pose.
+    pub t_s: f64,
+    /// The state.
+    pub state: &'static str,
+    /// Trunks visited, skipped and pending then.
+    pub visited: u16,
+    /// Skipped.
+    pub skipped: u16,
+    /// Pending.
+    pub pending: u16,
+    /// The reason, if the change had one.
+    pub reason: Option<String>,
+}
+
+/// A confirmed trunk at the end.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrunkOut {
+    /// The trunk's id.
+    pub id: u32,
+    /// Position in `odom`, metres.
+    pub x_m: f32,
+    /// Position in `odom`, metres.
+    pub y_m: f32,
+    /// Spread of its observations, metres.
+    pub spread_m: f32,
+    /// `pending`, `visited`, or `skipped: <why>`.
+    pub visit: String,
+}
+
+/// The frames.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Frames {
+    /// Colour images in the bag.
+    pub colour: u64,
+    /// Depth images in the bag.
+    pub depth: u64,
+    /// Frames run through the detector.
+    pub processed: u64,
+    /// Frames skipped, by reason.
+    pub skipped: BTreeMap<String, u64>,
+    /// The stamps of the first skipped frames (at most 20), seconds after the first pose (0
+    /// for a frame before it).
+    pub first_skipped_s: Vec<f64>,
+    /// Frames on which the detector failed: fed as frames without depth.
+    pub detector_failed: u64,
+}
+
+/// `report.json` of `vinepilot bag`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BagReport {
+    /// `vinepilot.bag.v1`.
+    pub schema: &'static str,
+    /// The bag's topics.
+    pub topics: Vec<TopicInfo>,
+    /// The topics read: colour, depth, camera info, pose.
+    pub read: BTreeMap<&'static str, String>,
+    /// The camera: width, height, fx, fy, cx, cy (pixels) and the distortion model named.
+    pub camera: BTreeMap<&'static str, serde_json::Value>,
+    /// The camera's mount in the body frame: x, y, z (metres), quaternion x, y, z, w.
+    pub mount: [f32; 7],
+    /// Seconds from the first pose to the last.
+    pub duration_s: f64,
+    /// The frames.
+    pub frames: Frames,
+    /// Trunk points the detector found.
+    pub detections: u64,
+    /// Of those, dropped as farther than the trunk range.
+    pub beyond_range: u64,
+    /// Observations fed to the navigator.
+    pub observations: u64,
+    /// Observations beyond a frame's capacity, lost (reported, never silent).
+    pub overflowed: u64,
+    /// Tasks started and done (each took `--task-s`).
+    pub tasks_started: u64,
+    /// Tasks done.
+    pub tasks_done: u64,
+    /// The goals, in order.
+    pub goals: Vec<GoalOut>,
+    /// The states, in order.
+    pub states: Vec<StateOut>,
+    /// The state at the end.
+    pub final_state: &'static str,
+    /// The confirmed trunks at the end (the table's; retired ones are counted in `states`).
+    pub trunks: Vec<TrunkOut>,
+    /// The row's primary line at the end, in `odom`: a point and a unit direction.
+    pub row: Option<[f32; 4]>,
+    /// The robot's path in `odom` (a point every 0.1 m), metres.
+    pub path_m: Vec<[f32; 2]>,
+    /// Notes on the input that did not stop the run (e.g. a distortion that is not undone).
+    pub notes: Vec<String>,
+}
+
+/// The report being gathered.
+#[derive(Debug)]
+pub struct Outcome {
+    t0: u64,
+    last_ns: u64,
+    topics: Vec<TopicInfo>,
+    camera: BTreeMap<&'static str, serde_json::Value>,
+    frames: Frames,
+    detections: u64,
+    beyond_range: u64,
+    observations: u64,
+    /// Observations lost beyond a frame's capacity.
+    pub overflowed: u64,
+    /// Tasks started.
+    pub tasks_started: u64,
+    /// Tasks done.
+    pub tasks_done: u64,
+    goals: Vec<GoalOut>,
+    states: Vec<StateOut>,
+    path: Vec<[f32; 2]>,
+    notes: Vec<String>,
+}
+
+impl Outcome {
+    /// A report of the bag indexed as `ix`, whose camera is `info`, timed from `t0` (ns).
+    pub fn new(ix: &Index, info: &CameraInfo, t0: u64) -> Self {
+        let mut camera = BTreeMap::new();
+        camera.insert("width_px", info.width.into());
+        camera.insert("height_px", info.height.into());
+        for (k, v) in [
+            ("fx_px", info.k[0]),
+            ("fy_px", info.k[4]),
+            ("cx_px", info.k[2]),
+            ("cy_px", info.k[5]),
+        ] {
+            camera.insert(k, v.into());
+        }
+        camera.insert("distortion_model", info.distortion_model.clone().into());
+        let mut notes = Vec::new();
+        if info.d.iter().any(|&d| d != 0.0) {
+            notes.push(format!(
+                "the camera info gives {} distortion coefficients that are not all zero; the images are used as they are (not undistorted)",
+                info.distortion_model
+            ));
+        }
+        if ix.unknown_presses > 0 {
+            notes.push(format!(
+                "{} operator messages were neither start nor estop, skipped",
+                ix.unknown_presses
+            ));
+        }
+        Self {
+            t0,
+            last_ns: ix.poses.last().map_or(t0, |p| p.ns),
+            topics: ix.topics.clone(),
+            camera,
+            frames: Frames {
+                colour: ix.colour.len() as u64,
+                depth: ix.depth.len() as u64,
+                ..Frames::default()
+            },
+            detections: 0,
+            beyond_range: 0,
+            observations: 0,
+            overflowed: 0,
+            tasks_started: 0,
+            tasks_done: 0,
+            goals: Vec::new(),
+            states: Vec::new(),
+            path: Vec::new(),
+            notes,
+        }
+    }
+
+    fn secs(&self, t_us: u64) -> f64 {
+        t_us as f64 / 1e6
+    }
+
+    /// The robot was at `p`.
+    pub fn pose(&mut self, p: vinepilot_core::Pose2) {
+        if self
+            .path
+            .last()
+            .is_none_or(|q| (q[0] - p.x).hypot(q[1] - p.y) >= 0.1)
+            && p.is_finite()
+        {
+            self.path.push([p.x, p.y]);
+        }
+    }
+
+    /// A frame skipped at `ns`, and why.
+    pub fn skip(&mut self, ns: u64, why: &str) {
+        *self.frames.skipped.entry(why.to_string()).or_insert(0) += 1;
+        if self.frames.first_skipped_s.len() < 20 {
+            self.frames
+                .first_skipped_s
+                .push(ns.saturating_sub(self.t0) as f64 / 1e9);
+        }
+    }
+
+    /// The detector failed on a frame with `error` (the first error is kept in the notes).
+    pub fn detector_failed(&mut self, error: &str) {
+        if self.frames.detector_failed == 0 {
+            self.notes
+                .push(format!("the detector failed on a frame: {error}"));
+        }
+        self.frames.detector_failed += 1;
+    }
+
+    /// A frame processed: `found` trunk points, of which `kept` became observations.
+    pub fn frame(&mut self, found: usize, kept: &Kept) {
+        self.frames.processed += 1;
+        self.detections += found as u64;
+        self.beyond_range += kept.beyond_range;
+        self.observations += kept.observations.len() as u64;
+    }
+
+    /// A goal sent at `t_us`.
+    pub fn goal(&mut self, t_us: u64, g: &Goal) {
+        self.goals.push(GoalOut {
+            t_s: self.secs(t_us),
+            x_m: g.pose.x,
+            y_m: g.pose.y,
+            yaw_rad: g.pose.yaw,
+            trunk: g.trunk.map(|t| t.0),
+        });
+    }
+
+    /// A status sent at `t_us`.
+    pub fn status(&mut self, t_us: u64, s: &Status) {
+        self.states.push(StateOut {
+            t_s: self.secs(t_us),
+            state: s.state.name(),
+            visited: s.visited,
+            skipped: s.skipped,
+            pending: s.pending,
+            reason: s.reason.map(vinepilot_sim::describe),
+        });
+    }
+
+    /// The report, with the navigator's end state.
+    pub fn finish(self, nav: &Navigator, topics: &Topics, mount: &Transform) -> BagReport {
+        let c = nav.correction();
+        let trunks = nav
+            .table()
+            .confirmed()
+            .map(|t| {
+                let p = c.to_odom(t.position());
+                TrunkOut {
+                    id: t.id().0,
+                    x_m: p.x,
+                    y_m: p.y,
+                    spread_m: t.spread_m(),
+                    visit: match t.visit() {
+                        Visit::Pending => "pending".into(),
+                        Visit::Visited => "visited".into(),
+                        Visit::Skipped(why) => format!("skipped: {why:?}"),
+                    },
+                }
+            })
+            .collect();
+        let row = nav.row().map(|r| {
+            let o = c.to_odom(r.primary.origin);
+            [o.x, o.y, r.primary.dir.0, r.primary.dir.1]
+        });
+        let mut read = BTreeMap::new();
+        read.insert("colour", topics.colour.clone());
+        read.insert("depth", topics.depth.clone());
+        read.insert("camera_info", topics.info.clone());
+        read.insert(
+            "pose",
+            match &topics.pose {
+                crate::read::PoseInput::Odom(t) => t.clone(),
+                crate::read::PoseInput::Tf {
+                    topic,
+                    parent,
+                    child,
+                } => format!("{topic} {parent}→{child}"),
+            },
+        );
+        let [x, y, z] = mount.translation();
+        let [qx, qy, qz, qw] = mount.quaternion();
+        BagReport {
+            schema: "vinepilot.bag.v1",
+            topics: self.topics,
+            read,
+            camera: self.camera,
+            mount: [x, y, z, qx, qy, qz, qw],
+            duration_s: self.last_ns.saturating_sub(self.t0) as f64 / 1e9,
+            frames: self.frames,
+            detections: self.detections,
+            beyond_range: self.beyond_range,
+            observations: self.observations,
+            overflowed: self.overflowed,
+            tasks_started: self.tasks_started,
+            tasks_done: self.tasks_done,
+            goals: self.goals,
+            states: self.states,
+            final_state: nav.state().name(),
+            trunks,
+            row,
+            path_m: self.path,
+            notes: self.notes,
+        }
+    }
+}
