@@ -56,6 +56,9 @@ pub struct RenderStats {
     pub truth_instances: u64,
     /// Of those, the ones with a detection's reference pixel inside their box (±2 px).
     pub truth_found: u64,
+    /// Frames the detector failed on (or whose depth or pose was unusable): fed as frames
+    /// with no observation, counted, and reported in the trial's reasons.
+    pub failed: u64,
 }
 
 /// A frame's trunk points turned into observations (see [`to_observations`]).
@@ -116,6 +119,8 @@ pub struct Rendered<'a> {
     look: Look,
     /// What the segmenter found so far.
     pub stats: RenderStats,
+    /// The first failure, for the trial's reasons.
+    pub first_failure: Option<String>,
 }
 
 impl<'a> Rendered<'a> {
@@ -145,7 +150,14 @@ impl<'a> Rendered<'a> {
                 ..Look::default()
             },
             stats: RenderStats::default(),
+            first_failure: None,
         })
+    }
+
+    /// A frame that could not be used: counted, the first reason kept.
+    fn fail(&mut self, why: String) {
+        self.stats.failed += 1;
+        self.first_failure.get_or_insert(why);
     }
 
     /// The intrinsics of the rendered images.
@@ -184,23 +196,36 @@ impl Detector for Rendered<'_> {
             self.renderer
                 .render(&self.cam, &self.mount, truth_pose, &self.look, &sensor, rng);
         self.stats.frames += 1;
-        let (Ok(depth), Ok(cam_pose), Ok(true_pose)) = (
+        let (depth, cam_pose, true_pose) = match (
             DepthImage::metres(&img.depth, img.width, img.height),
             CameraPose::new(&self.mount, odom),
             CameraPose::new(&self.mount, truth_pose.to_core()),
-        ) else {
-            return f;
+        ) {
+            (Ok(d), Ok(c), Ok(t)) => (d, c, t),
+            (d, c, _) => {
+                let why = match (d, c) {
+                    (Err(e), _) => format!("the rendered depth is unusable: {e:?}"),
+                    (_, Err(e)) => format!("the camera pose is unusable: {e}"),
+                    _ => "the true camera pose is unusable".to_string(),
+                };
+                self.fail(why);
+                return f;
+            }
         };
         let rgb = Rgb {
             width: img.width,
             height: img.height,
             data: &img.rgb,
         };
-        let Ok(found) = self
+        let found = match self
             .detector
             .detect(&rgb, &depth, &self.cam, self.depth_cfg)
-        else {
-            return f;
+        {
+            Ok(found) => found,
+            Err(e) => {
+                self.fail(format!("the detector failed: {e}"));
+                return f;
+            }
         };
         // Instance recall against the true mask.
         let n = img.mask.len();

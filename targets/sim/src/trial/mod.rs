@@ -128,6 +128,15 @@ pub fn run_trial_tapped<'r>(
     }
     let mut out = run.finish();
     out.render = rendered.as_ref().map(|r| r.stats);
+    if let Some(r) = rendered.as_ref()
+        && r.stats.failed > 0
+    {
+        out.reasons.push(format!(
+            "{} rendered frames gave no observations because they could not be used (first: {})",
+            r.stats.failed,
+            r.first_failure.as_deref().unwrap_or("?")
+        ));
+    }
     Ok(out)
 }
 
