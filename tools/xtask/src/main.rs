@@ -101,7 +101,9 @@ const READER_FILES: &[&str] = &[
     "bag-round-trip/run.mcap",
     "bag-round-trip/sim/vinepilot.mcap",
     "bag-round-trip/bag/vinepilot.mcap",
+    "bag-round-trip/tf/vinepilot.mcap",
     "bag-rosbags/out/vinepilot.mcap",
+    "bag-bad/good.mcap",
 ];
 /// The readers, pinned (FACTS.md: checked on these machines).
 const PY_PACKAGES: &[&str] = &[
