@@ -59,6 +59,8 @@ pub(crate) struct Feed<'r> {
     pub(crate) goal: Option<(vinepilot_core::waypoint::Goal, u64)>,
     /// The task running, since (µs).
     pub(crate) task: Option<u64>,
+    /// The running task's trunk in `odom`, metres.
+    pub(crate) task_at: Option<[f32; 2]>,
     pub(crate) out: Outcome,
 }
 
@@ -82,9 +84,14 @@ impl Feed<'_> {
                     }
                 }
                 Command::Stop => self.goal = None,
-                Command::StartTask(_) => {
+                Command::StartTask(id) => {
                     self.task = Some(t_us);
                     self.out.tasks_started += 1;
+                    // Where the trunk is in `odom`, for the ground truth's score.
+                    self.task_at = self.nav.table().get(id).map(|tr| {
+                        let p = self.nav.correction().to_odom(tr.position());
+                        [p.x, p.y]
+                    });
                 }
                 Command::AbortTask => self.task = None,
                 Command::Status(s) => {
@@ -121,6 +128,9 @@ impl Feed<'_> {
         {
             self.task = None;
             self.out.tasks_done += 1;
+            if let Some(p) = self.task_at.take() {
+                self.out.visit(t_us, p);
+            }
             self.feed(t_us, &Event::TaskDone);
         }
     }

@@ -132,6 +132,20 @@ pub struct Index {
     pub statics: Vec<TransformStamped>,
     /// Operator messages that were not `start` or `estop`, skipped.
     pub unknown_presses: u64,
+    /// A simulated recording's ground truth (`sim --bag`), if the bag has it.
+    pub truth: Truth,
+}
+
+/// The ground truth a simulated recording carries ([`crate::topics::TRUTH_POSE`] and the
+/// others): the robot's true poses, and where the vines and posts truly are, in `world`.
+#[derive(Debug, Default)]
+pub struct Truth {
+    /// The true poses, in stamp order (stamp in ns, pose; `seq` unused).
+    pub poses: Vec<PoseSample>,
+    /// The vines (x, y metres).
+    pub vines: Vec<(f64, f64)>,
+    /// The posts (x, y metres).
+    pub posts: Vec<(f64, f64)>,
 }
 
 /// The stamp-only prefix of any message that starts with a `std_msgs/Header`.
@@ -239,6 +253,36 @@ fn stamp(h: &Header, t: &TopicInfo, k: u64) -> Result<u64, BagError> {
     })
 }
 
+/// One message of a simulated recording's ground truth.
+fn read_truth(
+    truth: &mut Truth,
+    t: &TopicInfo,
+    k: u64,
+    seq: u64,
+    data: &[u8],
+) -> Result<(), BagError> {
+    use crate::msgs::{PoseArray, PoseStamped};
+    if t.topic == crate::topics::TRUTH_POSE {
+        let p: PoseStamped = decode(t, k, data)?;
+        let (q, o) = (&p.pose.position, &p.pose.orientation);
+        truth.poses.push(PoseSample {
+            ns: stamp(&p.header, t, k)?,
+            seq,
+            pose: Pose2::new(q.x as f32, q.y as f32, yaw_of(o)),
+            twist: None,
+        });
+    } else {
+        let a: PoseArray = decode(t, k, data)?;
+        let to = if t.topic == crate::topics::TRUTH_VINES {
+            &mut truth.vines
+        } else {
+            &mut truth.posts
+        };
+        to.extend(a.poses.iter().map(|p| (p.position.x, p.position.y)));
+    }
+    Ok(())
+}
+
 /// One pass over `path`: the [`Index`] of `topics`.
 pub fn index(path: &Path, topics: &Topics) -> Result<Index, BagError> {
     let mut ix = Index::default();
@@ -261,6 +305,14 @@ pub fn index(path: &Path, topics: &Topics) -> Result<Index, BagError> {
             PoseInput::Odom(p) => p,
             PoseInput::Tf { topic, .. } => topic,
         };
+        let truth = [
+            crate::topics::TRUTH_POSE,
+            crate::topics::TRUTH_VINES,
+            crate::topics::TRUTH_POSTS,
+        ];
+        if truth.contains(&t.topic.as_str()) && t.encoding == "cdr" {
+            return read_truth(&mut ix.truth, t, k, seq, data);
+        }
         if !wanted.contains(&&t.topic) && &t.topic != pose_topic {
             return Ok(());
         }

@@ -239,6 +239,7 @@ pub fn run<'r>(
         t0,
         goal: None,
         task: None,
+        task_at: None,
         out,
     };
     let mut k = 0;
@@ -316,7 +317,7 @@ pub fn run<'r>(
         }
     }
     let Feed { nav, out, .. } = f;
-    Ok(out.finish(&nav, &o.topics, &mount))
+    Ok(out.finish(&nav, &o.topics, &mount, &ix))
 }
 
 /// One paired frame: detect, map into `odom`, feed, show.

@@ -122,6 +122,75 @@ pub struct BagReport {
     pub path_m: Vec<[f32; 2]>,
     /// Notes on the input that did not stop the run (e.g. a distortion that is not undone).
     pub notes: Vec<String>,
+    /// Scored against the ground truth a simulated recording carries (`sim --bag`); `None`
+    /// for a recording without it.
+    pub ground_truth: Option<GroundTruth>,
+}
+
+/// The tasks done, against a simulated recording's ground truth: each task's trunk, carried
+/// from `odom` into `world` with the true and recorded poses at the task's end (as the
+/// simulator scores), matched to the nearest true vine or post within the association gate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroundTruth {
+    /// True vines (both sides of every aisle).
+    pub vines: usize,
+    /// True posts.
+    pub posts: usize,
+    /// Distinct true vines a task was done at.
+    pub vines_visited: usize,
+    /// Tasks done at a post.
+    pub tasks_at_posts: usize,
+    /// Tasks done at nothing within the gate.
+    pub tasks_at_nothing: usize,
+    /// Tasks whose end has no true or recorded pose to carry it with.
+    pub tasks_unscored: usize,
+}
+
+/// Scores `visits` (stamp in ns, trunk in `odom`) against `ix`'s truth within `gate_m`.
+fn score(visits: &[(u64, [f32; 2])], ix: &Index, gate_m: f64) -> Option<GroundTruth> {
+    let t = &ix.truth;
+    if t.vines.is_empty() && t.posts.is_empty() {
+        return None;
+    }
+    let mut g = GroundTruth {
+        vines: t.vines.len(),
+        posts: t.posts.len(),
+        vines_visited: 0,
+        tasks_at_posts: 0,
+        tasks_at_nothing: 0,
+        tasks_unscored: 0,
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    let near = |list: &[(f64, f64)], p: (f64, f64)| {
+        list.iter()
+            .enumerate()
+            .map(|(i, v)| (i, (v.0 - p.0).hypot(v.1 - p.1)))
+            .filter(|&(_, d)| d <= gate_m)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    for &(ns, p) in visits {
+        let (Ok(odom), Ok(truth)) = (
+            crate::tf::pose_at(&ix.poses, ns),
+            crate::tf::pose_at(&t.poses, ns),
+        ) else {
+            g.tasks_unscored += 1;
+            continue;
+        };
+        let sim = |q: vinepilot_core::Pose2| {
+            vinepilot_sim::SimPose::new(q.x.into(), q.y.into(), q.yaw.into())
+        };
+        let w =
+            vinepilot_sim::pose::odom_to_world((p[0].into(), p[1].into()), sim(truth), sim(odom));
+        match (near(&t.vines, w), near(&t.posts, w)) {
+            (Some((i, dv)), post) if post.is_none_or(|(_, dp)| dv <= dp) => {
+                seen.insert(i);
+            }
+            (_, Some(_)) => g.tasks_at_posts += 1,
+            _ => g.tasks_at_nothing += 1,
+        }
+    }
+    g.vines_visited = seen.len();
+    Some(g)
 }
 
 /// The report being gathered.
@@ -144,6 +213,7 @@ pub struct Outcome {
     goals: Vec<GoalOut>,
     states: Vec<StateOut>,
     path: Vec<[f32; 2]>,
+    visits: Vec<(u64, [f32; 2])>,
     notes: Vec<String>,
 }
 
@@ -194,6 +264,7 @@ impl Outcome {
             goals: Vec::new(),
             states: Vec::new(),
             path: Vec::new(),
+            visits: Vec::new(),
             notes,
         }
     }
@@ -212,6 +283,11 @@ impl Outcome {
         {
             self.path.push([p.x, p.y]);
         }
+    }
+
+    /// A task ended at `t_us` at the trunk at `p` (`odom`, metres).
+    pub fn visit(&mut self, t_us: u64, p: [f32; 2]) {
+        self.visits.push((self.t0 + t_us * 1000, p));
     }
 
     /// A frame skipped at `ns`, and why.
@@ -265,7 +341,18 @@ impl Outcome {
     }
 
     /// The report, with the navigator's end state.
-    pub fn finish(self, nav: &Navigator, topics: &Topics, mount: &Transform) -> BagReport {
+    pub fn finish(
+        self,
+        nav: &Navigator,
+        topics: &Topics,
+        mount: &Transform,
+        ix: &Index,
+    ) -> BagReport {
+        let ground_truth = score(
+            &self.visits,
+            ix,
+            f64::from(nav.config().cluster.gate_radius_m),
+        );
         let c = nav.correction();
         let trunks = nav
             .table()
@@ -327,6 +414,7 @@ impl Outcome {
             row,
             path_m: self.path,
             notes: self.notes,
+            ground_truth,
         }
     }
 }
