@@ -7,6 +7,7 @@
 use crate::report::Report;
 use crate::scenario::ObjectKind;
 use crate::sim::Trial;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -26,6 +27,47 @@ fn register_font() {
 }
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The chart of a top view: metres on both axes.
+type TopView<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The confirmed trunks `(x, y, spread)`, metres: a ring whose radius grows with the spread.
+fn draw_trunks(
+    chart: &mut TopView<'_, '_>,
+    trunks: impl Iterator<Item = (f64, f64, f64)>,
+) -> DrawResult {
+    let trunk_c = RGBColor(30, 80, 200);
+    chart
+        .draw_series(trunks.map(|(x, y, spread)| {
+            Circle::new(
+                (x, y),
+                3 + (spread * 200.0).min(12.0) as i32,
+                trunk_c.stroke_width(2),
+            )
+        }))?
+        .label("confirmed trunks (radius: spread)")
+        .legend(move |(x, y)| Circle::new((x, y), 5, trunk_c.stroke_width(2)));
+    Ok(())
+}
+
+/// The fitted row line through `o` along the unit `d`, `l` metres either way.
+fn draw_row(
+    chart: &mut TopView<'_, '_>,
+    (ox, oy): (f64, f64),
+    (dx, dy): (f64, f64),
+    l: f64,
+) -> DrawResult {
+    let row_c = RGBColor(200, 60, 160);
+    chart
+        .draw_series(LineSeries::new(
+            [(ox - dx * l, oy - dy * l), (ox + dx * l, oy + dy * l)],
+            row_c.stroke_width(1),
+        ))?
+        .label("fitted row line")
+        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], row_c));
+    Ok(())
+}
 
 /// Draws `trial` (and, for several trials, the error histogram of `report`) into `path`.
 pub fn draw(
@@ -135,27 +177,12 @@ pub fn draw(
         )?
         .label("posts")
         .legend(move |(x, y)| Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], post_c.filled()));
-    let trunk_c = RGBColor(30, 80, 200);
-    chart
-        .draw_series(trial.trunks.iter().map(|(x, y, spread, _)| {
-            Circle::new(
-                (*x, *y),
-                3 + (spread * 200.0).min(12.0) as i32,
-                trunk_c.stroke_width(2),
-            )
-        }))?
-        .label("confirmed trunks (radius: spread)")
-        .legend(move |(x, y)| Circle::new((x, y), 5, trunk_c.stroke_width(2)));
-    if let Some(((ox, oy), (dx, dy))) = trial.row {
-        let l = (x1 - x0).max(y1 - y0);
-        let row_c = RGBColor(200, 60, 160);
-        chart
-            .draw_series(LineSeries::new(
-                [(ox - dx * l, oy - dy * l), (ox + dx * l, oy + dy * l)],
-                row_c.stroke_width(1),
-            ))?
-            .label("fitted row line")
-            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], row_c));
+    draw_trunks(
+        &mut chart,
+        trial.trunks.iter().map(|&(x, y, spread, _)| (x, y, spread)),
+    )?;
+    if let Some((o, d)) = trial.row {
+        draw_row(&mut chart, o, d, (x1 - x0).max(y1 - y0))?;
     }
     let goal_c = RGBColor(220, 30, 30);
     chart
@@ -268,28 +295,18 @@ pub fn draw_bag(path: &Path, r: &vinepilot_rosbag::summary::BagReport) -> DrawRe
         .y_desc("y [m]")
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
-    let trunk_c = RGBColor(30, 80, 200);
-    chart
-        .draw_series(r.trunks.iter().map(|t| {
-            Circle::new(
-                (f64::from(t.x_m), f64::from(t.y_m)),
-                3 + (f64::from(t.spread_m) * 200.0).min(12.0) as i32,
-                trunk_c.stroke_width(2),
-            )
-        }))?
-        .label("confirmed trunks (radius: spread)")
-        .legend(move |(x, y)| Circle::new((x, y), 5, trunk_c.stroke_width(2)));
+    draw_trunks(
+        &mut chart,
+        r.trunks
+            .iter()
+            .map(|t| (f64::from(t.x_m), f64::from(t.y_m), f64::from(t.spread_m))),
+    )?;
     if let Some([ox, oy, dx, dy]) = r.row {
-        let (ox, oy, dx, dy) = (f64::from(ox), f64::from(oy), f64::from(dx), f64::from(dy));
-        let l = (x1 - x0).max(y1 - y0);
-        let row_c = RGBColor(200, 60, 160);
-        chart
-            .draw_series(LineSeries::new(
-                [(ox - dx * l, oy - dy * l), (ox + dx * l, oy + dy * l)],
-                row_c.stroke_width(1),
-            ))?
-            .label("fitted row line")
-            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], row_c));
+        let (o, d) = (
+            (f64::from(ox), f64::from(oy)),
+            (f64::from(dx), f64::from(dy)),
+        );
+        draw_row(&mut chart, o, d, (x1 - x0).max(y1 - y0))?;
     }
     let goal_c = RGBColor(220, 30, 30);
     chart

@@ -178,7 +178,11 @@ fn a_bag_written_by_rosbags_is_read_and_processed() {
         "no trunk found in four trunk photographs: {r}"
     );
     assert!(r["duration_s"].as_f64().unwrap() > 0.7);
-    assert_eq!(r["ground_truth"], serde_json::Value::Null, "a real recording has no ground truth");
+    assert_eq!(
+        r["ground_truth"],
+        serde_json::Value::Null,
+        "a real recording has no ground truth"
+    );
 }
 
 /// What a small recording holds; each bad-input case breaks one thing.
