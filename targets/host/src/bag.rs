@@ -26,9 +26,15 @@ fn work(e: impl std::fmt::Display) -> BagError {
     BagError::Work(e.to_string())
 }
 
-/// Runs the navigator on `bag` with `o` and writes the outputs into `out` (which exists).
-/// Returns a line for the user.
-pub fn run_bag(bag: &Path, o: &Options, out: &Path) -> Result<String, BagError> {
+/// Runs the navigator on `bag` with `o` and writes the outputs into `out` (which exists),
+/// the trunk model at `working_px` on the longer side (default: its 256). Returns a line for
+/// the user.
+pub fn run_bag(
+    bag: &Path,
+    o: &Options,
+    out: &Path,
+    working_px: Option<u32>,
+) -> Result<String, BagError> {
     // An earlier run's results go first, and the Foxglove file is written under a temporary
     // name and named last, when everything else is written: a failed run leaves nothing that
     // looks like a result.
@@ -40,7 +46,7 @@ pub fn run_bag(bag: &Path, o: &Options, out: &Path) -> Result<String, BagError> 
         }
     }
     let partial = out.join("vinepilot.mcap.partial");
-    let r = run_into(bag, o, out, &partial);
+    let r = run_into(bag, o, out, &partial, working_px);
     if r.is_err() && partial.exists() {
         // The run's own error is the one reported; a leftover partial file is harmless.
         std::fs::remove_file(&partial).ok();
@@ -48,8 +54,17 @@ pub fn run_bag(bag: &Path, o: &Options, out: &Path) -> Result<String, BagError> 
     r
 }
 
-fn run_into(bag: &Path, o: &Options, out: &Path, partial: &Path) -> Result<String, BagError> {
+fn run_into(
+    bag: &Path,
+    o: &Options,
+    out: &Path,
+    partial: &Path,
+    working_px: Option<u32>,
+) -> Result<String, BagError> {
     let mut detector = shipped()?;
+    if let Some(px) = working_px {
+        detector.0.max_side = px;
+    }
     let mut rec = Recorder::new(o.config);
     let mut view = Decisions::create(partial).map_err(work)?;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {

@@ -136,6 +136,27 @@ fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
             "missing.png",
         ),
         ("segment", vec!["segment", m, "--out", o], "missing.png"),
+        (
+            "segment (working px)",
+            vec!["segment", m, "--working-px", "100", "--out", o],
+            "multiple of 16",
+        ),
+        (
+            "detect (working px with --colour)",
+            vec![
+                "detect",
+                "--rgb",
+                m,
+                "--depth",
+                m,
+                "--camera",
+                "d435",
+                "--colour",
+                "--working-px",
+                "128",
+            ],
+            "--working-px",
+        ),
         ("seg-eval", vec!["seg-eval", "--dataset", m], "missing.png"),
         (
             "render-scenes",

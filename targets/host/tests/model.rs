@@ -56,4 +56,30 @@ fn bad_models_are_clear_errors() {
     let m = image::open(d.join("a_mask.png")).unwrap().to_luma8();
     assert_eq!((m.width(), m.height()), (40, 30));
     assert!(m.pixels().all(|p| p.0[0] == 0 || p.0[0] == 255));
+    // At another working resolution, the same: the mask is at the image's size.
+    let big = d.join("b.jpg");
+    image::RgbImage::from_fn(320, 240, |x, _| image::Rgb([(x % 200) as u8, 60, 40]))
+        .save(&big)
+        .unwrap();
+    for px in ["64", "192"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_vinepilot"))
+            .args([
+                "segment",
+                big.to_str().unwrap(),
+                "--working-px",
+                px,
+                "--force",
+                "--out",
+                d.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{px}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let m = image::open(d.join("b_mask.png")).unwrap().to_luma8();
+        assert_eq!((m.width(), m.height()), (320, 240), "{px}");
+    }
 }

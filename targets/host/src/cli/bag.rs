@@ -89,6 +89,10 @@ pub struct BagArgs {
     /// Trunks found farther than this are dropped, metres.
     #[arg(long, default_value_t = 4.5, value_parser = range)]
     trunk_range_m: f64,
+    /// The trunk model's working resolution: pixels on the frame's longer side, a multiple of
+    /// 16 from 64 to 1024 (default 256, the shipped model's).
+    #[arg(long, value_parser = super::values::working_px)]
+    working_px: Option<u32>,
     /// The navigator's method.
     #[arg(long, value_enum, default_value_t = Method::Robust)]
     method: Method,
@@ -186,7 +190,7 @@ pub fn run(a: &BagArgs) -> Result<(), CliError> {
         trunk_range_m: a.trunk_range_m,
         config,
     };
-    let msg = crate::bag::run_bag(&a.bag, &o, &a.out).map_err(cli)?;
+    let msg = crate::bag::run_bag(&a.bag, &o, &a.out, a.working_px).map_err(cli)?;
     crate::say!("{msg}");
     Ok(())
 }

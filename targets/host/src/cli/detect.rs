@@ -3,7 +3,7 @@
 
 use super::error::{CliError, load_model, runtime, usage};
 use super::paths::Paths;
-use super::values::{positive_scale, share_f32};
+use super::values::{positive_scale, share_f32, working_px};
 use std::path::PathBuf;
 use vinepilot_core::Config;
 use vinepilot_perception::{self as perception, Rgb, colour::ColourSegmenter, io};
@@ -30,6 +30,11 @@ pub struct DetectArgs {
     /// A trunk segmentation model (ONNX) instead of the shipped one.
     #[arg(long, conflicts_with = "yolo")]
     model: Option<PathBuf>,
+    /// The ONNX trunk model's working resolution: pixels on the frame's longer side, a
+    /// multiple of 16 from 64 to 1024 (default 256, the shipped model's; the frame is resized
+    /// to it and the scores scaled back).
+    #[arg(long, value_parser = working_px, conflicts_with_all = ["colour", "yolo"])]
+    working_px: Option<u32>,
     /// An Ultralytics YOLOv8-seg ONNX export (e.g. trained on Roboflow) instead of the shipped
     /// model.
     #[arg(long)]
@@ -96,7 +101,7 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
             .map_err(|e| usage(format!("--yolo-classes: {e}")))?;
         Box::new(m)
     } else {
-        Box::new(load_model(a.model.as_deref())?)
+        Box::new(load_model(a.model.as_deref(), a.working_px)?)
     };
     let frame = Rgb {
         width: rgb.width,

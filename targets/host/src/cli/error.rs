@@ -91,14 +91,20 @@ pub fn runtime(m: impl Into<String>) -> CliError {
     CliError::Runtime(m.into())
 }
 
-/// The shipped trunk model, or the one at `path` (a path that does not load is bad input).
+/// The shipped trunk model, or the one at `path` (a path that does not load is bad input), run
+/// at `working_px` pixels on the frame's longer side (default: the shipped model's 256).
 pub fn load_model(
     path: Option<&std::path::Path>,
+    working_px: Option<u32>,
 ) -> Result<vinepilot_perception::onnx::OnnxSegmenter, CliError> {
     use vinepilot_perception::onnx::OnnxSegmenter;
-    match path {
-        Some(p) => OnnxSegmenter::from_path(p).map_err(usage),
+    let mut m = match path {
+        Some(p) => OnnxSegmenter::from_path(p).map_err(usage)?,
         // The shipped model is part of the binary: failing to load it is not the user's input.
-        None => OnnxSegmenter::shipped().map_err(runtime),
+        None => OnnxSegmenter::shipped().map_err(runtime)?,
+    };
+    if let Some(px) = working_px {
+        m.max_side = px;
     }
+    Ok(m)
 }

@@ -101,6 +101,14 @@ mod tests {
     use clap::CommandFactory;
 
     #[test]
+    fn the_working_resolution_option_reaches_the_model() {
+        let m = error::load_model(None, Some(192)).unwrap();
+        assert_eq!(m.working_size(640, 480), (192, 144));
+        let d = error::load_model(None, None).unwrap();
+        assert_eq!(d.working_size(640, 480), (256, 192));
+    }
+
+    #[test]
     fn cli_definition_is_consistent() {
         Cli::command().debug_assert();
     }

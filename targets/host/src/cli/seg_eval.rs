@@ -1,6 +1,7 @@
 //! `vinepilot seg-eval`: the trunk model against a folder of images and their masks.
 
 use super::error::{CliError, load_model, usage};
+use super::values::working_px;
 use std::path::PathBuf;
 use vinepilot_perception::classes::Classes;
 
@@ -18,6 +19,11 @@ pub struct SegEvalArgs {
     /// A trunk segmentation model (ONNX) instead of the shipped one.
     #[arg(long)]
     model: Option<PathBuf>,
+    /// The ONNX trunk model's working resolution: pixels on the frame's longer side, a
+    /// multiple of 16 from 64 to 1024 (default 256, the shipped model's; the frame is resized
+    /// to it and the scores scaled back).
+    #[arg(long, value_parser = working_px)]
+    working_px: Option<u32>,
 }
 
 /// Runs `vinepilot seg-eval`.
@@ -37,7 +43,7 @@ pub fn run(a: &SegEvalArgs) -> Result<(), CliError> {
     };
     // Every pair's files, sizes and colours before the model runs on any.
     vinepilot_perception::eval::check_dataset(&a.dataset, &classes).map_err(usage)?;
-    let mut m = load_model(a.model.as_deref())?;
+    let mut m = load_model(a.model.as_deref(), a.working_px)?;
     let s = vinepilot_perception::eval::evaluate(&mut m, &a.dataset, &classes)
         .map_err(super::error::runtime)?;
     crate::say!("images           {}", s.images);

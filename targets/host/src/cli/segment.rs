@@ -3,6 +3,7 @@
 
 use super::error::{CliError, load_model, runtime, usage};
 use super::paths::{Paths, with_suffix};
+use super::values::working_px;
 use std::collections::HashMap;
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -17,6 +18,11 @@ pub struct SegmentArgs {
     /// A trunk segmentation model (ONNX) instead of the shipped one.
     #[arg(long)]
     model: Option<PathBuf>,
+    /// The ONNX trunk model's working resolution: pixels on the frame's longer side, a
+    /// multiple of 16 from 64 to 1024 (default 256, the shipped model's; the frame is resized
+    /// to it and the scores scaled back).
+    #[arg(long, value_parser = working_px)]
+    working_px: Option<u32>,
     /// Output folder: DIR/<stem>_mask.png (0 / 255) for each image. Existing masks are only
     /// replaced in vinepilot's own output folder, or with --force.
     #[arg(long)]
@@ -66,7 +72,7 @@ pub fn run(a: &SegmentArgs) -> Result<(), CliError> {
     }
     paths.out_dir(&a.out, &names)?;
     paths.check()?;
-    let mut m = load_model(a.model.as_deref())?;
+    let mut m = load_model(a.model.as_deref(), a.working_px)?;
     for (p, name) in a.images.iter().zip(&names) {
         let rgb = io::read_rgb(p).map_err(usage)?;
         let mut scores = vec![0u8; (rgb.width * rgb.height) as usize];

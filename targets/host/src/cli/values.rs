@@ -21,6 +21,23 @@ pub fn metres_in(s: &str, lo: f32, hi: f32) -> Result<f32, String> {
     }
 }
 
+/// Narrowest and widest working resolution of the ONNX trunk model (`--working-px`), pixels on
+/// the frame's longer side.
+pub const WORKING_PX: (u32, u32) = (64, 1024);
+
+/// Parses a working resolution: pixels on the longer side, a multiple of 16 (a backbone cut
+/// at stride 16 needs it) within [`WORKING_PX`].
+pub fn working_px(s: &str) -> Result<u32, String> {
+    let (lo, hi) = WORKING_PX;
+    match s.parse::<u32>() {
+        Ok(v) if (lo..=hi).contains(&v) && v % 16 == 0 => Ok(v),
+        Ok(_) => Err(format!(
+            "`{s}` must be a multiple of 16 from {lo} to {hi} pixels"
+        )),
+        Err(e) => Err(format!("`{s}` is not a whole number of pixels: {e}")),
+    }
+}
+
 /// Parses a share in 0–1 as f32.
 pub fn share_f32(s: &str) -> Result<f32, String> {
     share(s).map(|v| v as f32)
@@ -65,6 +82,16 @@ impl Method {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn working_resolutions_are_multiples_of_16_in_range() {
+        assert_eq!(working_px("192"), Ok(192));
+        assert_eq!(working_px("64"), Ok(64));
+        for bad in ["100", "48", "2048", "-16", "x"] {
+            assert!(working_px(bad).is_err(), "{bad}");
+        }
+        assert!(working_px("100").unwrap_err().contains("multiple of 16"));
+    }
 
     #[test]
     fn lengths_are_validated_with_units_in_the_message() {
