@@ -1,6 +1,7 @@
 """Augmentations of an image `x` [3, H, W] in 0..1 and its masks `y` [C, H, W] (channel 0 the
 trunk, channel 1 the post where labelled), drawn from a torch Generator `g` so that a training
-run is reproducible. Geometric ones move image and masks together; masks stay 0/1.
+run is reproducible. Geometric ones move image and masks together; masks stay 0/1. Also each
+epoch's sample order (`epoch_order`), shared by both trainers.
 """
 import torch
 import torch.nn.functional as F
@@ -92,3 +93,11 @@ def augment(x, y, g, scale=False, strong=False):
         a = 0.5 * torch.rand(1, generator=g)
         x = x * (1 - a) + a * 0.8
     return x, y
+
+
+def epoch_order(n_real, n_pool, n_syn, g):
+    """One epoch's shuffled sample indices into `cat([real, rendered])`: every real image
+    (0 … n_real - 1) and a fresh draw of `n_syn` of the `n_pool` rendered ones."""
+    syn = n_real + torch.randperm(n_pool, generator=g)[:n_syn]
+    order = torch.cat([torch.arange(n_real), syn])
+    return order[torch.randperm(len(order), generator=g)]

@@ -31,7 +31,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 from PIL import Image
 
-from augment import augment, copy_paste
+from augment import augment, copy_paste, epoch_order
 
 
 def seed_everything(seed, threads=2):
@@ -231,9 +231,7 @@ def main():
     for ep in range(a.epochs):
         model.train()
         # Each epoch: every real image, and a fresh draw of n_syn synthetic crops.
-        syn = len(xtr) + torch.randperm(len(xsy), generator=g)[:n_syn]
-        order = torch.cat([torch.arange(len(xtr)), syn])
-        perm = order[torch.randperm(len(order), generator=g)]
+        perm = epoch_order(len(xtr), len(xsy), n_syn, g)
         for i in range(0, len(perm), 16):
             idx = perm[i : i + 16]
             pairs = ((xall[j], yall[j]) for j in idx)

@@ -250,9 +250,7 @@ def main():
     best, best_state, history = -1.0, None, []
     for ep in range(a.epochs):
         model.train()
-        syn = len(xtr) + torch.randperm(len(xsy), generator=g)[:n_syn]
-        order = torch.cat([torch.arange(len(xtr)), syn])
-        perm = order[torch.randperm(len(order), generator=g)]
+        perm = augment.epoch_order(len(xtr), len(xsy), n_syn, g)
         for i in range(0, len(perm), 16):
             idx = perm[i:i + 16]
             batch = []

@@ -59,15 +59,20 @@ fn colour(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
     Some(Color { r, g, b, a })
 }
 
+/// A rotation by `yaw` radians about +z.
+fn about_z(yaw: f64) -> Quaternion {
+    Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: (yaw / 2.0).sin(),
+        w: (yaw / 2.0).cos(),
+    }
+}
+
 fn at(x: f64, y: f64, z: f64, yaw: f64) -> Option<Pose> {
     Some(Pose {
         position: Some(Vector3 { x, y, z }),
-        orientation: Some(Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: (yaw / 2.0).sin(),
-            w: (yaw / 2.0).cos(),
-        }),
+        orientation: Some(about_z(yaw)),
     })
 }
 
@@ -109,7 +114,7 @@ impl Decisions {
         self.truth = truth;
     }
 
-    fn transform(&mut self, ns: u64, parent: &str, child: &str, xyz: [f64; 3], q: [f64; 4]) {
+    fn transform(&mut self, ns: u64, parent: &str, child: &str, xyz: [f64; 3], q: Quaternion) {
         let m = FrameTransform {
             timestamp: Some(stamp(ns)),
             parent_frame_id: parent.into(),
@@ -119,12 +124,7 @@ impl Decisions {
                 y: xyz[1],
                 z: xyz[2],
             }),
-            rotation: Some(Quaternion {
-                x: q[0],
-                y: q[1],
-                z: q[2],
-                w: q[3],
-            }),
+            rotation: Some(q),
         };
         self.tf
             .log_with_meta(&m, PartialMetadata::with_log_time(ns));
@@ -133,13 +133,13 @@ impl Decisions {
 
     /// The navigator was fed the pose `odom` at `ns`.
     pub fn pose(&mut self, ns: u64, odom: Pose2) {
-        let h = f64::from(odom.yaw) / 2.0;
+        let q = about_z(odom.yaw.into());
         self.transform(
             ns,
             "odom",
             "base_link",
             [odom.x.into(), odom.y.into(), 0.0],
-            [0.0, 0.0, h.sin(), h.cos()],
+            q,
         );
         if self
             .path
@@ -202,7 +202,12 @@ impl Decisions {
             "base_link",
             "camera",
             [x.into(), y.into(), z.into()],
-            [qx.into(), qy.into(), qz.into(), qw.into()],
+            Quaternion {
+                x: qx.into(),
+                y: qy.into(),
+                z: qz.into(),
+                w: qw.into(),
+            },
         );
         if self.last_image_ns.is_none_or(|t| ns >= t + IMAGE_PERIOD_NS) {
             self.last_image_ns = Some(ns);

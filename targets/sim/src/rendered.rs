@@ -107,6 +107,12 @@ pub fn to_observations(
     kept
 }
 
+/// The intrinsics of the images the `render` detector draws with `camera` on `model`: the
+/// robot camera's, scaled to `render_width_px`.
+pub fn rendered_camera(model: &RobotModel, camera: &Camera) -> Intrinsics {
+    scaled(&model.camera, camera.render_width_px)
+}
+
 /// The rendered-image detector.
 pub struct Rendered<'a> {
     truth: &'a Truth,
@@ -134,7 +140,7 @@ impl<'a> Rendered<'a> {
         seed: u64,
         make: MakeDetector<'_>,
     ) -> Result<Self, String> {
-        let cam = scaled(&model.camera, camera.render_width_px);
+        let cam = rendered_camera(model, camera);
         let detector = make(&cam)?;
         Ok(Self {
             truth,
@@ -158,11 +164,6 @@ impl<'a> Rendered<'a> {
     fn fail(&mut self, why: String) {
         self.stats.failed += 1;
         self.first_failure.get_or_insert(why);
-    }
-
-    /// The intrinsics of the rendered images.
-    pub fn camera(&self) -> &Intrinsics {
-        &self.cam
     }
 
     /// The index of the object nearest to world point (`x`, `y`), if within [`ATTRIBUTION_M`].

@@ -195,18 +195,15 @@ fn ci_steps() -> Vec<Step> {
         Step {
             program: Some(Path::new(&py_venv()).join("bin/python")),
             hint: "the test step's bag round trip writes these files",
+            args: std::iter::once("tests/readers/check_mcap.py".to_string())
+                .chain(
+                    READER_FILES
+                        .iter()
+                        .map(|f| tmp.join(f).display().to_string()),
+                )
+                .collect(),
             ..step("mcap readers", &[])
-        }
-        .with_args(
-            &["tests/readers/check_mcap.py"],
-            &READER_FILES
-                .iter()
-                .map(|f| tmp.join(f).display().to_string())
-                .collect::<Vec<_>>()
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-        ),
+        },
         host_step(
             "sim",
             // The xtask's own work folder (its files are replaced on every run).

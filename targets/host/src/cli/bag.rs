@@ -5,7 +5,7 @@
 
 use super::error::{CliError, runtime, usage};
 use super::paths::Paths;
-use super::values::Method;
+use super::values::{Method, number_in, working_px};
 use std::path::PathBuf;
 use vinepilot_rosbag::read::{PoseInput, Topics};
 use vinepilot_rosbag::replay::{Arrival, Options};
@@ -91,7 +91,7 @@ pub struct BagArgs {
     trunk_range_m: f64,
     /// The trunk model's working resolution: pixels on the frame's longer side, a multiple of
     /// 16 from 64 to 1024 (default 256, the shipped model's).
-    #[arg(long, value_parser = super::values::working_px)]
+    #[arg(long, value_parser = working_px)]
     working_px: Option<u32>,
     /// The navigator's method.
     #[arg(long, value_enum, default_value_t = Method::Robust)]
@@ -108,24 +108,17 @@ pub struct BagArgs {
     force: bool,
 }
 
-fn number(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
-        Ok(_) => Err(format!("`{s}` must be from {lo} to {hi} {unit}")),
-        Err(e) => Err(format!("`{s}` is not a number: {e}")),
-    }
-}
 fn non_negative_ms(s: &str) -> Result<f64, String> {
-    number(s, 0.0, 10_000.0, "milliseconds")
+    number_in(s, 0.0, 10_000.0, "milliseconds")
 }
 fn seconds(s: &str) -> Result<f64, String> {
-    number(s, 0.0, 3600.0, "seconds")
+    number_in(s, 0.0, 3600.0, "seconds")
 }
 fn reach(s: &str) -> Result<f64, String> {
-    number(s, 0.01, 10.0, "metres")
+    number_in(s, 0.01, 10.0, "metres")
 }
 fn range(s: &str) -> Result<f64, String> {
-    number(s, 0.5, 50.0, "metres")
+    number_in(s, 0.5, 50.0, "metres")
 }
 
 /// The bag's failure as the command line's.

@@ -12,6 +12,15 @@ pub fn positive_scale(s: &str) -> Result<f32, String> {
     }
 }
 
+/// Parses a finite number within `lo..=hi`; the error names the `unit`.
+pub fn number_in(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("`{s}` must be from {lo} to {hi} {unit}")),
+        Err(e) => Err(format!("`{s}` is not a number: {e}")),
+    }
+}
+
 /// Parses a length in metres within `lo..=hi` (finite).
 pub fn metres_in(s: &str, lo: f32, hi: f32) -> Result<f32, String> {
     match s.parse::<f32>() {

@@ -99,9 +99,8 @@ pub fn run_trial_tapped<'r>(
         }
     };
     if let Some(tap) = tap.as_deref_mut() {
-        // The `render` detector's images are the robot camera's, scaled (`Rendered::camera`).
         let cam = (scenario.camera.detector == DetectorKind::Render)
-            .then(|| crate::render::scaled(&model.camera, scenario.camera.render_width_px));
+            .then(|| crate::rendered::rendered_camera(&model, &scenario.camera));
         tap.begin(&model.mount(), cam.as_ref(), &truth);
     }
     let mut run = Run::new(
