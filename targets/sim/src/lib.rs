@@ -11,13 +11,15 @@
 //! `Locomotion`, `PoseSource` and `TaskTool`), [`camera`] (a detector as hal's
 //! `ObservationSource`, through hal's fault injector), [`driver`] (hal answers into the
 //! navigator's events), [`score`] (a trial against the ground truth), [`trial`] (one trial)
-//! and [`run`] (trials in parallel).
+//! and [`run`] (trials in parallel); [`remote`] is the trial's robot alone, for a navigator
+//! elsewhere (`vinepilot sim-robot`).
 #![deny(unsafe_code)]
 
 pub mod camera;
 pub mod detector;
 pub mod driver;
 pub mod pose;
+pub mod remote;
 pub mod render;
 pub mod rendered;
 pub mod rng;

@@ -18,6 +18,7 @@ pub mod out;
 pub mod paths;
 mod render_scenes;
 mod replay;
+mod ros2;
 mod scenarios;
 mod seg_eval;
 mod segment;
@@ -69,6 +70,15 @@ enum Command {
     /// firmware does, and write the command stream it produces.
     #[command(after_help = help::replay())]
     Replay(replay::ReplayArgs),
+    /// Run the navigator as a live ROS 2 node: camera, depth, camera info, static TF and
+    /// odometry in; goals (a /goal_pose topic or Nav2's NavigateToPose), the arm's task
+    /// service calls, /vinepilot/status and RViz markers out (docs/ros2.md).
+    #[command(after_help = help::ros2())]
+    Node(ros2::NodeArgs),
+    /// Run a simulated trial as a ROS 2 robot for `vinepilot node`: publish the rendered
+    /// camera and the odometry, walk to the goals (both modes), serve the task service.
+    #[command(after_help = help::ros2())]
+    SimRobot(ros2::SimRobotArgs),
     /// List the built-in scenarios, or print one (`vinepilot scenarios show NAME`) to copy and
     /// change.
     #[command(after_help = help::plain())]
@@ -89,6 +99,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::SegEval(a) => seg_eval::run(&a),
         Command::RenderScenes(a) => render_scenes::run(&a),
         Command::Replay(a) => replay::run(&a),
+        Command::Node(a) => ros2::node(&a),
+        Command::SimRobot(a) => ros2::sim_robot(&a),
         Command::Scenarios(a) => scenarios::run(&a),
         Command::Demo(a) => demo::run(&a),
     }

@@ -140,7 +140,7 @@ pub fn run_trial_tapped<'r>(
 }
 
 /// The scenario's robot, with its odometry overrides.
-fn robot_model(scenario: &Scenario) -> RobotModel {
+pub(crate) fn robot_model(scenario: &Scenario) -> RobotModel {
     let mut model = RobotModel::of(scenario.robot);
     if let Some(h) = scenario.odometry.heading_drift_rad_per_m {
         model.drift_yaw_per_m = h;

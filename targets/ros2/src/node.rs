@@ -1,0 +1,458 @@
+//! `vinepilot node`: the navigator as a ROS 2 node (`docs/ros2.md` has the graph). It takes in
+//! the camera, static TF and odometry, hands every message to the [`Brain`] with its stamp,
+//! and sends what the brain decides: goals (`topic` or `nav2` mode), the arm's task calls,
+//! the status after every input and the markers. The operator's `std_srvs/Trigger` services
+//! (`start`, `pause`, `resume`, `estop`, `reset`) are presses. One thread polls every reader
+//! in turn; wall time is read only for the watchdog and for the latency figures.
+
+use crate::brain::{Brain, Out, Press};
+use crate::dds::{self, err};
+use crate::msgs::{
+    DiagnosticArray, MarkerArray, NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult,
+    PoseStamped, TriggerRequest, TriggerResponse,
+};
+use crate::params::{GoalMode, Params};
+use crate::status;
+use ros2_client::action::{ActionClientQosPolicies, GoalStatusEnum};
+use ros2_client::{Node, ServiceMapping};
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant as Wall};
+use vinepilot_core::Pose2;
+use vinepilot_rosbag::msgs::{CameraInfo, Image, Odometry, TfMessage};
+use vinepilot_rosbag::write::header;
+use vinepilot_vision::{Detections, Rgb, TrunkDetector};
+
+/// A detector that adds up the wall time it spends, for the latency figures.
+pub struct Timed {
+    /// The detector.
+    pub inner: Box<dyn TrunkDetector>,
+    /// Nanoseconds spent so far.
+    pub spent_ns: Arc<AtomicU64>,
+}
+
+impl TrunkDetector for Timed {
+    fn detect(
+        &mut self,
+        rgb: &Rgb<'_>,
+        depth: &vinepilot_core::depth::DepthImage<'_>,
+        cam: &vinepilot_core::camera::Intrinsics,
+        cfg: &vinepilot_core::config::DepthConfig,
+    ) -> Result<Detections, String> {
+        let t = Wall::now();
+        let r = self.inner.detect(rgb, depth, cam, cfg);
+        self.spent_ns
+            .fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        r
+    }
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+/// What a node run measured.
+#[derive(Clone, Debug, Default)]
+pub struct Measured {
+    /// For each frame fed: wall milliseconds from its colour image's arrival to the status
+    /// published after it, less the perception's own time.
+    pub added_ms: Vec<f64>,
+    /// The perception's time of each frame, milliseconds.
+    pub perception_ms: Vec<f64>,
+}
+
+type Trigger = ros2_client::Server<TriggerRequest, TriggerResponse>;
+
+/// Runs the node on DDS domain `domain` until `stop` is set; `perception_ns` is the counter a
+/// [`Timed`] detector inside `brain` adds to. At the end a stop goes out.
+pub fn run(
+    p: &Params,
+    brain: &mut Brain,
+    domain: u16,
+    stop: &AtomicBool,
+    perception_ns: &AtomicU64,
+) -> Result<Measured, String> {
+    let mut node = dds::node(domain, "vinepilot")?;
+    let sensor = dds::sensor_qos();
+    let reliable = dds::reliable_qos(10);
+    let sub = |node: &mut Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
+        let topic = dds::topic(node, t, ty, q)?;
+        Ok::<_, String>(topic)
+    };
+    let t = sub(&mut node, &p.colour_topic, "sensor_msgs/Image", &sensor)?;
+    let colour = node
+        .create_subscription::<Image>(&t, None)
+        .map_err(err(&p.colour_topic))?;
+    let t = sub(&mut node, &p.depth_topic, "sensor_msgs/Image", &sensor)?;
+    let depth = node
+        .create_subscription::<Image>(&t, None)
+        .map_err(err(&p.depth_topic))?;
+    let t = sub(
+        &mut node,
+        &p.camera_info_topic,
+        "sensor_msgs/CameraInfo",
+        &sensor,
+    )?;
+    let info = node
+        .create_subscription::<CameraInfo>(&t, None)
+        .map_err(err(&p.camera_info_topic))?;
+    let odom_q = dds::reliable_qos(50);
+    let t = sub(&mut node, &p.odom_topic, "nav_msgs/Odometry", &odom_q)?;
+    let odom = node
+        .create_subscription::<Odometry>(&t, None)
+        .map_err(err(&p.odom_topic))?;
+    let latched = dds::latched_qos();
+    let t = sub(
+        &mut node,
+        &p.tf_static_topic,
+        "tf2_msgs/TFMessage",
+        &latched,
+    )?;
+    let statics = node
+        .create_subscription::<TfMessage>(&t, None)
+        .map_err(err(&p.tf_static_topic))?;
+    let t = sub(
+        &mut node,
+        &p.status_topic,
+        "diagnostic_msgs/DiagnosticArray",
+        &reliable,
+    )?;
+    let status_pub = node
+        .create_publisher::<DiagnosticArray>(&t, None)
+        .map_err(err(&p.status_topic))?;
+    let t = sub(
+        &mut node,
+        &p.markers_topic,
+        "visualization_msgs/MarkerArray",
+        &reliable,
+    )?;
+    let markers_pub = node
+        .create_publisher::<MarkerArray>(&t, None)
+        .map_err(err(&p.markers_topic))?;
+    let t = sub(
+        &mut node,
+        &p.goal_topic,
+        "geometry_msgs/PoseStamped",
+        &reliable,
+    )?;
+    let goal_pub = node
+        .create_publisher::<PoseStamped>(&t, None)
+        .map_err(err(&p.goal_topic))?;
+    let svc_q = dds::reliable_qos(10);
+    let task = node
+        .create_client::<TriggerRequest, TriggerResponse>(
+            ServiceMapping::Enhanced,
+            &dds::name(&p.task_service)?,
+            &dds::service_type("std_srvs/Trigger"),
+            svc_q.clone(),
+            svc_q.clone(),
+        )
+        .map_err(err(&p.task_service))?;
+    let nav2 = match p.goal_mode {
+        GoalMode::Topic => None,
+        GoalMode::Nav2 => Some(
+            node.create_action_client::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
+                ServiceMapping::Enhanced,
+                &dds::name(&p.nav2_action)?,
+                &dds::action_type("nav2_msgs/NavigateToPose"),
+                ActionClientQosPolicies {
+                    goal_service: svc_q.clone(),
+                    result_service: svc_q.clone(),
+                    cancel_service: svc_q.clone(),
+                    feedback_subscription: dds::reliable_qos(1),
+                    status_subscription: dds::latched_qos(),
+                },
+            )
+            .map_err(err(&p.nav2_action))?,
+        ),
+    };
+    let mut operator: Vec<(Press, Trigger)> = Vec::new();
+    for (press, n) in [
+        (Press::Start, "start"),
+        (Press::Pause, "pause"),
+        (Press::Resume, "resume"),
+        (Press::EStop, "estop"),
+        (Press::Reset, "reset"),
+    ] {
+        let full = format!("{}/{n}", p.operator_namespace.trim_end_matches('/'));
+        let s = node
+            .create_server::<TriggerRequest, TriggerResponse>(
+                ServiceMapping::Enhanced,
+                &dds::name(&full)?,
+                &dds::service_type("std_srvs/Trigger"),
+                svc_q.clone(),
+                svc_q.clone(),
+            )
+            .map_err(err(&full))?;
+        operator.push((press, s));
+    }
+    let mut io = Io {
+        p,
+        goal_pub,
+        task,
+        nav2,
+        tasks: BTreeMap::new(),
+        goal_reqs: Vec::new(),
+        results: Vec::new(),
+        active: None,
+        goals: Vec::new(),
+    };
+    let mut m = Measured::default();
+    let mut taken: HashMap<u64, Wall> = HashMap::new();
+    let (mut last_odom, mut last_colour, mut last_any) = (Wall::now(), Wall::now(), Wall::now());
+    let mut last_bad_report = (Wall::now(), 0u64);
+    let mut markers_due_ns = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let mut any = false;
+        while let Some((msg, _)) = statics.take().map_err(err("tf_static"))? {
+            brain.tf_static(msg.transforms);
+            any = true;
+        }
+        while let Some((msg, _)) = info.take().map_err(err("camera info"))? {
+            brain.camera_info(&msg);
+            any = true;
+        }
+        while let Some((msg, _)) = colour.take().map_err(err("colour"))? {
+            if let Some(ns) = msg.header.stamp.nanos() {
+                taken.insert(ns, Wall::now());
+            }
+            brain.colour_image(&msg);
+            (last_colour, any) = (Wall::now(), true);
+        }
+        while let Some((msg, _)) = depth.take().map_err(err("depth"))? {
+            brain.depth_image(&msg);
+            any = true;
+        }
+        let fed_before = brain.counts.frames_fed;
+        let spent_before = perception_ns.load(Ordering::Relaxed);
+        while let Some((msg, _)) = odom.take().map_err(err("odometry"))? {
+            brain.odometry(&msg);
+            (last_odom, any) = (Wall::now(), true);
+        }
+        any |= io.replies(brain)?;
+        for (press, server) in &operator {
+            while let Some((id, _)) = server.receive_request().map_err(err("operator service"))? {
+                let r = brain.press(*press);
+                let resp = TriggerResponse {
+                    success: r.is_ok(),
+                    message: r
+                        .err()
+                        .unwrap_or_else(|| format!("{:?}", brain.nav().state())),
+                };
+                server
+                    .send_response(id, resp)
+                    .map_err(err("operator service reply"))?;
+                any = true;
+            }
+        }
+        brain.silence(
+            last_odom.elapsed().as_secs_f64(),
+            last_colour.elapsed().as_secs_f64(),
+            last_any.elapsed().as_secs_f64(),
+        );
+        io.send(brain)?;
+        let bad = brain.counts.bad_total();
+        let bad_due =
+            bad > last_bad_report.1 && last_bad_report.0.elapsed() >= Duration::from_secs(1);
+        let heartbeat = last_any.elapsed() >= Duration::from_secs(1);
+        if any || bad_due || heartbeat {
+            last_any = Wall::now();
+            let stamp = brain.t0_ns().unwrap_or(0) + brain.now_us() * 1000;
+            let s = status::status(stamp, brain.nav(), brain.last_reason, &brain.counts);
+            status_pub.publish(s).map_err(err("status"))?;
+            if bad_due {
+                eprintln!(
+                    "node: {bad} bad inputs so far (last: {})",
+                    brain.counts.last_bad.as_deref().unwrap_or("?")
+                );
+                last_bad_report = (Wall::now(), bad);
+            }
+            if brain.counts.frames_fed > fed_before {
+                let spent = perception_ns.load(Ordering::Relaxed) - spent_before;
+                if let Some(t) = taken.remove(&brain.counts.last_frame_ns) {
+                    let total = t.elapsed().as_secs_f64() * 1e3;
+                    let per = spent as f64 / 1e6;
+                    m.added_ms.push(total - per);
+                    m.perception_ms.push(per);
+                }
+            }
+            taken.retain(|&ns, _| ns > brain.counts.last_frame_ns);
+            if p.markers_hz > 0.0 && stamp >= markers_due_ns {
+                markers_due_ns = stamp + (1e9 / p.markers_hz) as u64;
+                let mk = status::markers(stamp, &p.odom_frame, brain.nav(), &io.goals);
+                markers_pub.publish(mk).map_err(err("markers"))?;
+            }
+        } else {
+            std::thread::sleep(Duration::from_micros(500));
+        }
+    }
+    io.shutdown(brain)?;
+    Ok(m)
+}
+
+/// The node's outgoing side and the calls in flight.
+struct Io<'p> {
+    p: &'p Params,
+    goal_pub: ros2_client::Publisher<PoseStamped>,
+    task: ros2_client::Client<TriggerRequest, TriggerResponse>,
+    nav2: Option<
+        ros2_client::action::ActionClient<
+            NavigateToPoseGoal,
+            NavigateToPoseResult,
+            NavigateToPoseFeedback,
+        >,
+    >,
+    /// Task calls in flight: request → call number.
+    tasks: BTreeMap<ros2_client::service::RmwRequestId, u64>,
+    /// Nav2 goals waiting for acceptance: request, goal id, goal number.
+    goal_reqs: Vec<(
+        ros2_client::service::RmwRequestId,
+        ros2_client::action::GoalId,
+        u64,
+    )>,
+    /// Nav2 results asked for: request, goal number.
+    results: Vec<(
+        ros2_client::service::RmwRequestId,
+        u64,
+        ros2_client::action::GoalId,
+    )>,
+    /// The Nav2 goal walked to.
+    active: Option<ros2_client::action::GoalId>,
+    /// The goals sent, for the markers (the last 64).
+    goals: Vec<Pose2>,
+}
+
+impl Io<'_> {
+    fn stamped(&self, brain: &Brain, pose: Pose2) -> PoseStamped {
+        let ns = brain.t0_ns().unwrap_or(0) + brain.now_us() * 1000;
+        PoseStamped {
+            header: header(ns, &self.p.odom_frame),
+            pose: status::pose_msg(pose, 0.0),
+        }
+    }
+
+    /// Sends what the brain decided.
+    fn send(&mut self, brain: &mut Brain) -> Result<(), String> {
+        let outs: Vec<Out> = brain.drain().collect();
+        for o in outs {
+            match o {
+                Out::Goal(g) => {
+                    self.goals.push(g.pose);
+                    if self.goals.len() > 64 {
+                        self.goals.remove(0);
+                    }
+                    let msg = self.stamped(brain, g.pose);
+                    match &self.nav2 {
+                        None => self.goal_pub.publish(msg).map_err(err("goal"))?,
+                        Some(a) => {
+                            let (req, id) = a
+                                .send_goal(NavigateToPoseGoal {
+                                    pose: msg,
+                                    behavior_tree: String::new(),
+                                })
+                                .map_err(err("NavigateToPose goal"))?;
+                            self.goal_reqs.push((req, id, brain.counts.goals_out));
+                            self.active = Some(id);
+                        }
+                    }
+                }
+                Out::Stop { at } => match &self.nav2 {
+                    None => self
+                        .goal_pub
+                        .publish(self.stamped(brain, at))
+                        .map_err(err("stop goal"))?,
+                    Some(a) => {
+                        if let Some(id) = self.active.take() {
+                            a.cancel_goal(id).map_err(err("NavigateToPose cancel"))?;
+                        }
+                    }
+                },
+                Out::CallTask => {
+                    let req = self
+                        .task
+                        .send_request(TriggerRequest::default())
+                        .map_err(err("task call"))?;
+                    self.tasks.insert(req, brain.counts.tasks_out);
+                }
+                Out::AbortTask => self.tasks.clear(),
+            }
+        }
+        Ok(())
+    }
+
+    /// Task replies and Nav2 answers; `true` if any came.
+    fn replies(&mut self, brain: &mut Brain) -> Result<bool, String> {
+        let mut any = false;
+        while let Some((id, r)) = self.task.receive_response().map_err(err("task reply"))? {
+            any = true;
+            match self.tasks.remove(&id) {
+                Some(seq) => brain.task_reply(seq, r.success),
+                None => brain.counts.stale_outcomes += 1,
+            }
+        }
+        let Some(a) = &self.nav2 else { return Ok(any) };
+        let mut k = 0;
+        while k < self.goal_reqs.len() {
+            let (req, id, seq) = self.goal_reqs[k];
+            match a
+                .receive_goal_response(req)
+                .map_err(err("NavigateToPose goal reply"))?
+            {
+                None => k += 1,
+                Some(r) => {
+                    any = true;
+                    self.goal_reqs.remove(k);
+                    if r.accepted {
+                        let rr = a
+                            .request_result(id)
+                            .map_err(err("NavigateToPose result request"))?;
+                        self.results.push((rr, seq, id));
+                    } else {
+                        brain.goal_outcome(seq, false);
+                    }
+                }
+            }
+        }
+        let mut k = 0;
+        while k < self.results.len() {
+            let (rr, seq, id) = self.results[k];
+            match a.receive_result(rr).map_err(err("NavigateToPose result"))? {
+                None => k += 1,
+                Some((st, _)) => {
+                    any = true;
+                    self.results.remove(k);
+                    if self.active == Some(id) {
+                        self.active = None;
+                    }
+                    match st {
+                        GoalStatusEnum::Succeeded => brain.goal_outcome(seq, true),
+                        GoalStatusEnum::Canceled => brain.counts.stale_outcomes += 1,
+                        _ => brain.goal_outcome(seq, false),
+                    }
+                }
+            }
+        }
+        Ok(any)
+    }
+
+    /// At shutdown: the robot is told to stand (a goal where it stands, or the Nav2 goal
+    /// cancelled).
+    fn shutdown(&mut self, brain: &mut Brain) -> Result<(), String> {
+        match (&self.nav2, brain.pose()) {
+            (None, Some(at)) => self
+                .goal_pub
+                .publish(self.stamped(brain, at))
+                .map_err(err("stop goal at shutdown"))?,
+            (Some(a), _) => {
+                if let Some(id) = self.active.take() {
+                    a.cancel_goal(id)
+                        .map_err(err("NavigateToPose cancel at shutdown"))?;
+                }
+            }
+            (None, None) => {}
+        }
+        // Give the last messages time to leave before the participant goes.
+        std::thread::sleep(Duration::from_millis(300));
+        Ok(())
+    }
+}
