@@ -269,3 +269,141 @@ fn the_closed_loop_walks_the_row_with_goals_on_a_topic() {
 fn the_closed_loop_walks_the_row_with_nav2_goals() {
     closed_loop("nav2", 12);
 }
+
+/// Bad messages on a live node: each kind counted in the status, the status not flooded (at
+/// most about one a second while only bad input comes), and the node alive and stopping
+/// cleanly afterwards.
+#[test]
+#[ignore = "needs a network namespace with loopback only: run by `cargo xtask ci` through tests/netns/run"]
+fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
+    use vinepilot_ros2::{dds, msgs::DiagnosticArray, status::value};
+    use vinepilot_rosbag::msgs::{CameraInfo, Image, Time};
+    use vinepilot_rosbag::topics;
+    use vinepilot_rosbag::write::{camera_info, header, odometry_message};
+    in_netns();
+    let d = dir("bad");
+    let domain = 13;
+    let n = node(&d, domain, &[]);
+    let mut me = dds::node(domain, "bad_publisher").unwrap();
+    let q = dds::reliable_qos(50);
+    let t = dds::topic(&me, topics::COLOUR, "sensor_msgs/Image", &q).unwrap();
+    let colour = me.create_publisher::<Image>(&t, None).unwrap();
+    let t = dds::topic(&me, topics::CAMERA_INFO, "sensor_msgs/CameraInfo", &q).unwrap();
+    let info = me.create_publisher::<CameraInfo>(&t, None).unwrap();
+    let t = dds::topic(&me, topics::ODOM, "nav_msgs/Odometry", &q).unwrap();
+    let odom = me.create_publisher(&t, None).unwrap();
+    let t = dds::topic(
+        &me,
+        "/vinepilot/status",
+        "diagnostic_msgs/DiagnosticArray",
+        &dds::reliable_qos(10),
+    )
+    .unwrap();
+    let status = me.create_subscription::<DiagnosticArray>(&t, None).unwrap();
+    let found = smol::block_on(smol::future::or(
+        async {
+            colour.wait_for_subscription(&me).await;
+            odom.wait_for_subscription(&me).await;
+            info.wait_for_subscription(&me).await;
+            status.wait_for_publisher(&me).await;
+            true
+        },
+        async {
+            smol::Timer::after(Duration::from_secs(30)).await;
+            false
+        },
+    ));
+    assert!(found, "the node was not discovered");
+    std::thread::sleep(Duration::from_secs(1));
+    let cam = vinepilot_core::camera::Intrinsics::new(200.0, 200.0, 32.0, 24.0, 64, 48).unwrap();
+    let t0 = 1_767_225_600_000_000_000u64;
+    info.publish(camera_info(
+        Time::from_nanos(t0),
+        topics::CAMERA_FRAME,
+        &cam,
+    ))
+    .unwrap();
+    odom.publish(odometry_message(
+        t0,
+        vinepilot_core::Pose2::new(0.0, 0.0, 0.0),
+        [0.0; 3],
+    ))
+    .unwrap();
+    let img = |k: u64, enc: &str, w: u32, step: u32| Image {
+        header: header(t0 + k * 1_000_000, topics::CAMERA_FRAME),
+        height: 48,
+        width: w,
+        encoding: enc.into(),
+        is_bigendian: 0,
+        step,
+        data: vec![7; (step * 48) as usize],
+    };
+    // 3 s of bad input only: 20 a second of each kind.
+    let began = Instant::now();
+    let mut statuses = Vec::new();
+    let mut k = 1;
+    while began.elapsed() < Duration::from_secs(3) {
+        colour.publish(img(k, "yuv422", 64, 128)).unwrap();
+        colour.publish(img(k + 1, "rgb8", 80, 240)).unwrap();
+        colour.publish(img(k + 2, "rgb8", 64, 100)).unwrap();
+        let mut no_k = camera_info(Time::from_nanos(t0), topics::CAMERA_FRAME, &cam);
+        no_k.k = [0.0; 9];
+        info.publish(no_k).unwrap();
+        k += 3;
+        std::thread::sleep(Duration::from_millis(50));
+        while let Some((s, _)) = status.take().unwrap() {
+            statuses.push((began.elapsed(), s));
+        }
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    while let Some((s, _)) = status.take().unwrap() {
+        statuses.push((began.elapsed(), s));
+    }
+    let (_, last) = statuses.last().expect("a status");
+    let num = |key: &str| value(last, key).unwrap().parse::<u64>().unwrap();
+    let sent = (k - 1) / 3;
+    eprintln!(
+        "bad: {} statuses in {:.1} s; encoding {}, size {}, step {}, camera info {} of {sent} each",
+        statuses.len(),
+        began.elapsed().as_secs_f64(),
+        num("bad_encoding"),
+        num("bad_size"),
+        num("bad_step"),
+        num("bad_camera_info")
+    );
+    for key in ["bad_encoding", "bad_size", "bad_step", "bad_camera_info"] {
+        assert_eq!(num(key), sent, "{key}");
+    }
+    assert_eq!(num("frames_fed"), 0);
+    assert!(value(last, "last_bad").unwrap().len() > 10);
+    assert_eq!(last.status[0].level, 1, "a warning while bad input comes");
+    // While only bad input came (after the first odometry's status), the status went out at
+    // most once a second (the bad-input report) plus the 1 s heartbeat.
+    let during = statuses
+        .iter()
+        .filter(|(t, _)| *t > Duration::from_millis(500))
+        .count();
+    assert!(during <= 2 * 4 + 1, "{during} statuses in 4 s of bad input");
+    // Alive: it still takes good odometry in, then stops cleanly.
+    odom.publish(odometry_message(
+        t0 + 1_000_000_000,
+        vinepilot_core::Pose2::new(0.1, 0.0, 0.0),
+        [0.0; 3],
+    ))
+    .unwrap();
+    let t = Instant::now();
+    let mut taken = 0;
+    while t.elapsed() < Duration::from_secs(10) && taken < 2 {
+        while let Some((s, _)) = status.take().unwrap() {
+            taken = value(&s, "odom_in").unwrap().parse().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(taken, 2, "the node took no odometry after the bad input");
+    interrupt(&n);
+    let o = wait(n, Duration::from_secs(30), "node");
+    ok(&o, "node");
+    let report = json(&d.join("node.json"));
+    assert_eq!(report["bad_input"]["encoding"], sent);
+    drop(me);
+}

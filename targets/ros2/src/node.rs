@@ -13,8 +13,8 @@ use crate::msgs::{
 };
 use crate::params::{GoalMode, Params};
 use crate::status;
+use ros2_client::Node;
 use ros2_client::action::{ActionClientQosPolicies, GoalStatusEnum};
-use ros2_client::{Node, ServiceMapping};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -141,7 +141,7 @@ pub fn run(
     let svc_q = dds::reliable_qos(10);
     let task = node
         .create_client::<TriggerRequest, TriggerResponse>(
-            ServiceMapping::Enhanced,
+            p.service_mapping.dds(),
             &dds::name(&p.task_service)?,
             &dds::service_type("std_srvs/Trigger"),
             svc_q.clone(),
@@ -152,7 +152,7 @@ pub fn run(
         GoalMode::Topic => None,
         GoalMode::Nav2 => Some(
             node.create_action_client::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
-                ServiceMapping::Enhanced,
+                p.service_mapping.dds(),
                 &dds::name(&p.nav2_action)?,
                 &dds::action_type("nav2_msgs/NavigateToPose"),
                 ActionClientQosPolicies {
@@ -177,7 +177,7 @@ pub fn run(
         let full = format!("{}/{n}", p.operator_namespace.trim_end_matches('/'));
         let s = node
             .create_server::<TriggerRequest, TriggerResponse>(
-                ServiceMapping::Enhanced,
+                p.service_mapping.dds(),
                 &dds::name(&full)?,
                 &dds::service_type("std_srvs/Trigger"),
                 svc_q.clone(),
@@ -204,30 +204,29 @@ pub fn run(
     let mut markers_due_ns = 0u64;
     while !stop.load(Ordering::Relaxed) {
         let mut any = false;
+        let (in0, bad0) = (brain.counts.inputs(), brain.counts.bad_total());
         while let Some((msg, _)) = statics.take().map_err(err("tf_static"))? {
             brain.tf_static(msg.transforms);
             any = true;
         }
         while let Some((msg, _)) = info.take().map_err(err("camera info"))? {
             brain.camera_info(&msg);
-            any = true;
         }
         while let Some((msg, _)) = colour.take().map_err(err("colour"))? {
             if let Some(ns) = msg.header.stamp.nanos() {
                 taken.insert(ns, Wall::now());
             }
             brain.colour_image(&msg);
-            (last_colour, any) = (Wall::now(), true);
+            last_colour = Wall::now();
         }
         while let Some((msg, _)) = depth.take().map_err(err("depth"))? {
             brain.depth_image(&msg);
-            any = true;
         }
         let fed_before = brain.counts.frames_fed;
         let spent_before = perception_ns.load(Ordering::Relaxed);
         while let Some((msg, _)) = odom.take().map_err(err("odometry"))? {
             brain.odometry(&msg);
-            (last_odom, any) = (Wall::now(), true);
+            last_odom = Wall::now();
         }
         any |= io.replies(brain)?;
         for (press, server) in &operator {
@@ -251,7 +250,9 @@ pub fn run(
             last_any.elapsed().as_secs_f64(),
         );
         io.send(brain)?;
+        // A good input publishes the status; bad ones are reported at most once a second.
         let bad = brain.counts.bad_total();
+        any |= brain.counts.inputs() - in0 > bad - bad0;
         let bad_due =
             bad > last_bad_report.1 && last_bad_report.0.elapsed() >= Duration::from_secs(1);
         let heartbeat = last_any.elapsed() >= Duration::from_secs(1);

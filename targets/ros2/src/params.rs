@@ -18,6 +18,32 @@ pub enum GoalMode {
     Nav2,
 }
 
+/// How services and actions map onto DDS topics: the middleware the robot's ROS 2 uses
+/// decides (`rmw_fastrtps_cpp`, the Jazzy default: `enhanced`; `rmw_cyclonedds_cpp`:
+/// `cyclone`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mapping {
+    /// RPC over DDS "enhanced": the request's identity in the sample's inline QoS (Fast DDS).
+    Enhanced,
+    /// rmw_cyclonedds_cpp's: a 16-byte header (client GUID, sequence number) before the
+    /// request and the reply.
+    Cyclone,
+    /// RPC over DDS "basic" (RTI Connext with basic mapping).
+    Basic,
+}
+
+impl Mapping {
+    /// ros2-client's mapping.
+    pub fn dds(self) -> ros2_client::ServiceMapping {
+        match self {
+            Mapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
+            Mapping::Cyclone => ros2_client::ServiceMapping::Cyclone,
+            Mapping::Basic => ros2_client::ServiceMapping::Basic,
+        }
+    }
+}
+
 /// The node's parameters.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -44,6 +70,8 @@ pub struct Params {
     pub nav2_action: String,
     /// The arm's `std_srvs/Trigger` service, called at each vine.
     pub task_service: String,
+    /// How services and the action map onto DDS (the robot's middleware).
+    pub service_mapping: Mapping,
     /// A task call unanswered this long fails, seconds of message time.
     pub task_timeout_s: f64,
     /// `topic` mode: the robot has arrived when it stands within this distance of the goal,
@@ -85,6 +113,7 @@ impl Default for Params {
             goal_topic: "/goal_pose".into(),
             nav2_action: "/navigate_to_pose".into(),
             task_service: "/vinepilot/task".into(),
+            service_mapping: Mapping::Enhanced,
             task_timeout_s: 30.0,
             arrival_tolerance_m: 0.5,
             standing_mps: 0.02,

@@ -101,6 +101,11 @@ impl Counts {
         self.last_bad = Some(why.to_string());
     }
 
+    /// Messages taken in (every kind, bad ones included).
+    pub fn inputs(&self) -> u64 {
+        self.odom_in + self.colour_in + self.depth_in + self.info_in + self.outcomes_in
+    }
+
     /// Bad inputs in all.
     pub fn bad_total(&self) -> u64 {
         self.bad.iter().sum()
