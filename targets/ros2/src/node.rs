@@ -54,8 +54,8 @@ impl TrunkDetector for Timed {
 /// What a node run measured.
 #[derive(Clone, Debug, Default)]
 pub struct Measured {
-    /// For each frame fed: wall milliseconds from its colour image's arrival to the status
-    /// published after it, less the perception's own time.
+    /// For each frame fed: wall milliseconds from its colour image's arrival (DDS's reception
+    /// time) to the status published after it, less the perception's own time.
     pub added_ms: Vec<f64>,
     /// The perception's time of each frame, milliseconds.
     pub perception_ms: Vec<f64>,
@@ -198,7 +198,8 @@ pub fn run(
         goals: Vec::new(),
     };
     let mut m = Measured::default();
-    let mut taken: HashMap<u64, Wall> = HashMap::new();
+    // Each colour image's arrival (DDS's reception time, else the take), ns since the epoch.
+    let mut taken: HashMap<u64, i64> = HashMap::new();
     let (mut last_odom, mut last_colour, mut last_any) = (Wall::now(), Wall::now(), Wall::now());
     let mut last_bad_report = (Wall::now(), 0u64);
     let mut markers_due_ns = 0u64;
@@ -212,9 +213,10 @@ pub fn run(
         while let Some((msg, _)) = info.take().map_err(err("camera info"))? {
             brain.camera_info(&msg);
         }
-        while let Some((msg, _)) = colour.take().map_err(err("colour"))? {
+        while let Some((msg, mi)) = colour.take().map_err(err("colour"))? {
             if let Some(ns) = msg.header.stamp.nanos() {
-                taken.insert(ns, Wall::now());
+                let at = mi.received_timestamp().map_or_else(epoch_ns, |t| t.to_nanos());
+                taken.insert(ns, at);
             }
             brain.colour_image(&msg);
             last_colour = Wall::now();
@@ -270,8 +272,8 @@ pub fn run(
             }
             if brain.counts.frames_fed > fed_before {
                 let spent = perception_ns.load(Ordering::Relaxed) - spent_before;
-                if let Some(t) = taken.remove(&brain.counts.last_frame_ns) {
-                    let total = t.elapsed().as_secs_f64() * 1e3;
+                if let Some(at) = taken.remove(&brain.counts.last_frame_ns) {
+                    let total = (epoch_ns() - at) as f64 / 1e6;
                     let per = spent as f64 / 1e6;
                     m.added_ms.push(total - per);
                     m.perception_ms.push(per);
@@ -289,6 +291,13 @@ pub fn run(
     }
     io.shutdown(brain)?;
     Ok(m)
+}
+
+/// The system clock, nanoseconds since the epoch (the clock of DDS's reception times).
+fn epoch_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
 }
 
 /// The node's outgoing side and the calls in flight.

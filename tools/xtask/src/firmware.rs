@@ -173,10 +173,6 @@ fn scenarios() -> Result<Vec<String>, String> {
 /// One scenario: record, replay on host and on QEMU, compare. Returns the difference, if any.
 fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
     let log = dir.join(format!("{name}.vplog"));
-    let (host, fw) = (
-        dir.join(format!("{name}.host.cmds")),
-        dir.join(format!("{name}.fw.cmds")),
-    );
     let mut c = Command::new(host_binary());
     c.args([
         "sim",
@@ -193,6 +189,15 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
     .arg("--out")
     .arg(dir.join(name));
     ok(&mut c, &format!("recording {name}"))?;
+    compare_log(dir, name, &log)
+}
+
+/// Replays `log` on the host and under QEMU; `Some` says how the streams differ.
+fn compare_log(dir: &Path, name: &str, log: &Path) -> Result<Option<String>, String> {
+    let (host, fw) = (
+        dir.join(format!("{name}.host.cmds")),
+        dir.join(format!("{name}.fw.cmds")),
+    );
     ok(
         Command::new(host_binary())
             .arg("replay")
@@ -202,7 +207,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
             .arg(&host),
         "host replay",
     )?;
-    let (success, text) = qemu(&log, &fw)?;
+    let (success, text) = qemu(log, &fw)?;
     if !success {
         return Ok(Some(format!(
             "the firmware failed: {}",
@@ -217,7 +222,7 @@ fn check_scenario(dir: &Path, name: &str) -> Result<Option<String>, String> {
         println!(
             "  {name:<24} identical ({} bytes, log {} bytes)",
             a.len(),
-            std::fs::metadata(&log).map_or(0, |m| m.len())
+            std::fs::metadata(log).map_or(0, |m| m.len())
         );
         return Ok(None);
     }
@@ -311,12 +316,28 @@ pub fn qemu_command() -> ExitCode {
                 println!("  {n:<24} DIFFERENT: {d}");
             }
         }
+        // The live ROS 2 node's recordings of the closed loop (the ros2 step, before this
+        // one, writes them): a live run replays on the firmware as a simulated one does.
+        let mut total = names.len();
+        for mode in ["topic", "nav2"] {
+            let log = target_dir().join(format!("tmp/ros2-loop-{mode}/node.vplog"));
+            if !log.exists() {
+                println!("  node-{mode:<19} no recording (run the ros2 step first)");
+                continue;
+            }
+            total += 1;
+            let name = format!("node-{mode}");
+            if let Some(d) = compare_log(&dir, &name, &log)? {
+                differ += 1;
+                println!("  {name:<24} DIFFERENT: {d}");
+            }
+        }
         println!("corrupted logs (tests/fixtures/logs):");
         let bad = check_corrupt(&dir)?;
         println!(
             "qemu: {} of {} logs byte-identical between QEMU and host; corrupted logs refused cleanly: {}",
-            names.len() - differ,
-            names.len(),
+            total - differ,
+            total,
             if bad == 0 { "all" } else { "NOT all" }
         );
         Ok(differ == 0 && bad == 0)

@@ -35,7 +35,7 @@ struct Step {
     /// The program to run: cargo, unless set.
     program: Option<std::path::PathBuf>,
     args: Vec<String>,
-    env: Vec<(&'static str, &'static str)>,
+    env: Vec<(&'static str, String)>,
     hint: &'static str,
 }
 
@@ -96,6 +96,15 @@ fn py_venv() -> String {
         .display()
         .to_string()
 }
+/// The venv's python, as the DDS tests read it (`VINEPILOT_PY`).
+fn py_python() -> String {
+    Path::new(&py_venv()).join("bin/python").display().to_string()
+}
+
+/// A step's environment from constant pairs.
+fn owned(env: &[(&'static str, &str)]) -> Vec<(&'static str, String)> {
+    env.iter().map(|&(k, v)| (k, v.to_string())).collect()
+}
 /// The MCAPs the test step's bag tests write under target/tmp, read back in Python.
 const READER_FILES: &[&str] = &[
     "bag-round-trip/run.mcap",
@@ -110,6 +119,25 @@ const PY_PACKAGES: &[&str] = &[
     "mcap==1.6.0",
     "mcap-ros2-support==0.6.0",
     "mcap-protobuf-support==0.6.0",
+    // Cyclone DDS with its C library bundled: the DDS we did not write
+    // (`tests/readers/cyclone_interop.py`).
+    "cyclonedds==11.0.1",
+];
+/// The DDS tests (`targets/host/tests/ros2.rs`, ignored in a plain `cargo test`), run inside a
+/// network namespace holding only loopback (`tests/netns/run`); the build is the test step's.
+const ROS2_TESTS: &[&str] = &[
+    "cargo",
+    "test",
+    "--release",
+    "--locked",
+    "-p",
+    "vinepilot",
+    "--test",
+    "ros2",
+    "--",
+    "--ignored",
+    "--test-threads",
+    "1",
 ];
 
 fn ci_steps() -> Vec<Step> {
@@ -121,13 +149,13 @@ fn ci_steps() -> Vec<Step> {
         // test build (see `firmware::CLIPPY_ENV`): one build of the dependencies for the README's
         // two commands.
         Step {
-            env: firmware::CLIPPY_ENV.to_vec(),
+            env: owned(firmware::CLIPPY_ENV),
             hint: "is clippy installed? run `rustup component add clippy`",
             ..step("clippy", &[])
         }
         .with_args(firmware::TEST_ARGS, &["--all-targets", "--no-run"]),
         Step {
-            env: vec![("RUSTDOCFLAGS", "-D warnings")],
+            env: owned(&[("RUSTDOCFLAGS", "-D warnings")]),
             ..step(
                 "rustdoc",
                 &[
@@ -142,7 +170,7 @@ fn ci_steps() -> Vec<Step> {
             )
         },
         Step {
-            env: firmware::CLIPPY_ENV.to_vec(),
+            env: owned(firmware::CLIPPY_ENV),
             ..step("test", &[])
         }
         .with_args(firmware::TEST_ARGS, &[]),
@@ -171,12 +199,8 @@ fn ci_steps() -> Vec<Step> {
                 ],
             )
         },
-        step("qemu", &["xtask", "qemu"]),
-        step("size", &["xtask", "size"]),
-        host_step("demo", &["demo"]),
-        // Readers vinepilot did not write: the Python `mcap` package (with its ROS 2 and
-        // protobuf decoders) decodes every channel of the MCAPs the bag round trip of the test
-        // step wrote (`targets/host/tests/bag.rs`, under target/tmp).
+        // Readers vinepilot did not write, from PyPI: the Python `mcap` package (with its
+        // ROS 2 and protobuf decoders) and Cyclone DDS.
         Step {
             program: Some("python3".into()),
             hint: "python3 with venv is needed (Debian: apt-get install python3-venv)",
@@ -192,6 +216,20 @@ fn ci_steps() -> Vec<Step> {
             &["install", "-q", "--disable-pip-version-check"],
             PY_PACKAGES,
         ),
+        // DDS discovers by multicast: these run in a namespace of their own, after the venv
+        // (the Cyclone DDS interop test uses its python).
+        Step {
+            program: Some("tests/netns/run".into()),
+            env: vec![("VINEPILOT_PY", py_python())],
+            hint: "the DDS tests need a network namespace (root, or unprivileged user namespaces) and iproute2; .ci/run installs it",
+            ..step("ros2 (netns)", &[])
+        }
+        .with_args(ROS2_TESTS, &[]),
+        step("qemu", &["xtask", "qemu"]),
+        step("size", &["xtask", "size"]),
+        host_step("demo", &["demo"]),
+        // The MCAPs the bag round trip of the test step wrote (`targets/host/tests/bag.rs`,
+        // under target/tmp), every channel decoded.
         Step {
             program: Some(Path::new(&py_venv()).join("bin/python")),
             hint: "the test step's bag round trip writes these files",
