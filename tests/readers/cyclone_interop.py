@@ -35,24 +35,22 @@ from cyclonedds.util import duration
 from mcap.reader import make_reader
 
 
-def dds(pkg, name, kind="msg"):
-    """The DDS type name ROS 2 gives pkg/kind/name."""
+def dds(pkg, name, kind="msg"):  # the DDS type name ROS 2 gives pkg/kind/name
     return f"{pkg}::{kind}::dds_::{name}_"
 
-# --- The types, from the ROS 2 definitions (the comment names each one's file). ---
+# The types, written from the ROS 2 definitions (each comment names the file), a package a paragraph.
 
-@dataclass
-class Time(IdlStruct, typename=dds("builtin_interfaces", "Time")):  # builtin_interfaces/msg/Time.msg
+@dataclass  # builtin_interfaces/msg/Time.msg
+class Time(IdlStruct, typename=dds("builtin_interfaces", "Time")):
     sec: int32
     nanosec: uint32
-
-@dataclass
-class Header(IdlStruct, typename=dds("std_msgs", "Header")):  # std_msgs/msg/Header.msg
+@dataclass  # std_msgs/msg/Header.msg
+class Header(IdlStruct, typename=dds("std_msgs", "Header")):
     stamp: Time
     frame_id: str
 
-@dataclass
-class Image(IdlStruct, typename=dds("sensor_msgs", "Image")):  # sensor_msgs/msg/Image.msg
+@dataclass  # sensor_msgs/msg/Image.msg
+class Image(IdlStruct, typename=dds("sensor_msgs", "Image")):
     header: Header
     height: uint32
     width: uint32
@@ -60,17 +58,15 @@ class Image(IdlStruct, typename=dds("sensor_msgs", "Image")):  # sensor_msgs/msg
     is_bigendian: uint8
     step: uint32
     data: sequence[uint8]
-
-@dataclass
-class RegionOfInterest(IdlStruct, typename=dds("sensor_msgs", "RegionOfInterest")):  # sensor_msgs/msg/RegionOfInterest.msg
+@dataclass  # sensor_msgs/msg/RegionOfInterest.msg
+class RegionOfInterest(IdlStruct, typename=dds("sensor_msgs", "RegionOfInterest")):
     x_offset: uint32
     y_offset: uint32
     height: uint32
     width: uint32
     do_rectify: bool
-
-@dataclass
-class CameraInfo(IdlStruct, typename=dds("sensor_msgs", "CameraInfo")):  # sensor_msgs/msg/CameraInfo.msg
+@dataclass  # sensor_msgs/msg/CameraInfo.msg
+class CameraInfo(IdlStruct, typename=dds("sensor_msgs", "CameraInfo")):
     header: Header
     height: uint32
     width: uint32
@@ -83,99 +79,86 @@ class CameraInfo(IdlStruct, typename=dds("sensor_msgs", "CameraInfo")):  # senso
     binning_y: uint32
     roi: RegionOfInterest
 
-@dataclass
-class Point(IdlStruct, typename=dds("geometry_msgs", "Point")):  # geometry_msgs/msg/Point.msg
+@dataclass  # geometry_msgs/msg/Point.msg
+class Point(IdlStruct, typename=dds("geometry_msgs", "Point")):
     x: float64
     y: float64
     z: float64
-
-@dataclass
-class Vector3(IdlStruct, typename=dds("geometry_msgs", "Vector3")):  # geometry_msgs/msg/Vector3.msg
+@dataclass  # geometry_msgs/msg/Vector3.msg
+class Vector3(IdlStruct, typename=dds("geometry_msgs", "Vector3")):
     x: float64
     y: float64
     z: float64
-
-@dataclass
-class Quaternion(IdlStruct, typename=dds("geometry_msgs", "Quaternion")):  # geometry_msgs/msg/Quaternion.msg
+@dataclass  # geometry_msgs/msg/Quaternion.msg
+class Quaternion(IdlStruct, typename=dds("geometry_msgs", "Quaternion")):
     x: float64
     y: float64
     z: float64
     w: float64
-
-@dataclass
-class Pose(IdlStruct, typename=dds("geometry_msgs", "Pose")):  # geometry_msgs/msg/Pose.msg
+@dataclass  # geometry_msgs/msg/Pose.msg
+class Pose(IdlStruct, typename=dds("geometry_msgs", "Pose")):
     position: Point
     orientation: Quaternion
-
-@dataclass
-class PoseWithCovariance(IdlStruct, typename=dds("geometry_msgs", "PoseWithCovariance")):  # geometry_msgs/msg/PoseWithCovariance.msg
+@dataclass  # geometry_msgs/msg/PoseWithCovariance.msg
+class PoseWithCovariance(IdlStruct, typename=dds("geometry_msgs", "PoseWithCovariance")):
     pose: Pose
     covariance: array[float64, 36]
-
-@dataclass
-class Twist(IdlStruct, typename=dds("geometry_msgs", "Twist")):  # geometry_msgs/msg/Twist.msg
+@dataclass  # geometry_msgs/msg/Twist.msg
+class Twist(IdlStruct, typename=dds("geometry_msgs", "Twist")):
     linear: Vector3
     angular: Vector3
-
-@dataclass
-class TwistWithCovariance(IdlStruct, typename=dds("geometry_msgs", "TwistWithCovariance")):  # geometry_msgs/msg/TwistWithCovariance.msg
+@dataclass  # geometry_msgs/msg/TwistWithCovariance.msg
+class TwistWithCovariance(IdlStruct, typename=dds("geometry_msgs", "TwistWithCovariance")):
     twist: Twist
     covariance: array[float64, 36]
-
-@dataclass
-class Transform(IdlStruct, typename=dds("geometry_msgs", "Transform")):  # geometry_msgs/msg/Transform.msg
+@dataclass  # geometry_msgs/msg/Transform.msg
+class Transform(IdlStruct, typename=dds("geometry_msgs", "Transform")):
     translation: Vector3
     rotation: Quaternion
-
-@dataclass
-class TransformStamped(IdlStruct, typename=dds("geometry_msgs", "TransformStamped")):  # geometry_msgs/msg/TransformStamped.msg
+@dataclass  # geometry_msgs/msg/TransformStamped.msg
+class TransformStamped(IdlStruct, typename=dds("geometry_msgs", "TransformStamped")):
     header: Header
     child_frame_id: str
     transform: Transform
-
-@dataclass
-class PoseStamped(IdlStruct, typename=dds("geometry_msgs", "PoseStamped")):  # geometry_msgs/msg/PoseStamped.msg
+@dataclass  # geometry_msgs/msg/PoseStamped.msg
+class PoseStamped(IdlStruct, typename=dds("geometry_msgs", "PoseStamped")):
     header: Header
     pose: Pose
 
-@dataclass
-class Odometry(IdlStruct, typename=dds("nav_msgs", "Odometry")):  # nav_msgs/msg/Odometry.msg
+@dataclass  # nav_msgs/msg/Odometry.msg
+class Odometry(IdlStruct, typename=dds("nav_msgs", "Odometry")):
     header: Header
     child_frame_id: str
     pose: PoseWithCovariance
     twist: TwistWithCovariance
 
-@dataclass
-class TFMessage(IdlStruct, typename=dds("tf2_msgs", "TFMessage")):  # tf2_msgs/msg/TFMessage.msg
+@dataclass  # tf2_msgs/msg/TFMessage.msg
+class TFMessage(IdlStruct, typename=dds("tf2_msgs", "TFMessage")):
     transforms: sequence[TransformStamped]
 
-@dataclass
-class KeyValue(IdlStruct, typename=dds("diagnostic_msgs", "KeyValue")):  # diagnostic_msgs/msg/KeyValue.msg
+@dataclass  # diagnostic_msgs/msg/KeyValue.msg
+class KeyValue(IdlStruct, typename=dds("diagnostic_msgs", "KeyValue")):
     key: str
     value: str
-
-@dataclass
-class DiagnosticStatus(IdlStruct, typename=dds("diagnostic_msgs", "DiagnosticStatus")):  # diagnostic_msgs/msg/DiagnosticStatus.msg
+@dataclass  # diagnostic_msgs/msg/DiagnosticStatus.msg
+class DiagnosticStatus(IdlStruct, typename=dds("diagnostic_msgs", "DiagnosticStatus")):
     level: byte
     name: str
     message: str
     hardware_id: str
     values: sequence[KeyValue]
-
-@dataclass
-class DiagnosticArray(IdlStruct, typename=dds("diagnostic_msgs", "DiagnosticArray")):  # diagnostic_msgs/msg/DiagnosticArray.msg
+@dataclass  # diagnostic_msgs/msg/DiagnosticArray.msg
+class DiagnosticArray(IdlStruct, typename=dds("diagnostic_msgs", "DiagnosticArray")):
     header: Header
     status: sequence[DiagnosticStatus]
 
 # std_srvs/srv/Trigger.srv as rmw_cyclonedds_cpp puts it on DDS: its header (client id, sequence
 # number) first, then the request (empty: rosidl's placeholder byte) or the response.
-
 @dataclass
 class TriggerRequest(IdlStruct, typename=dds("std_srvs", "Trigger_Request", "srv")):
     client_guid: uint64
     sequence_number: int64
     structure_needs_at_least_one_member: uint8
-
 @dataclass
 class TriggerResponse(IdlStruct, typename=dds("std_srvs", "Trigger_Response", "srv")):
     client_guid: uint64
@@ -187,7 +170,8 @@ class TriggerResponse(IdlStruct, typename=dds("std_srvs", "Trigger_Response", "s
 def qos(reliable, depth, latched=False):
     rel = Policy.Reliability.Reliable(duration(seconds=1)) if reliable else Policy.Reliability.BestEffort
     dur = Policy.Durability.TransientLocal if latched else Policy.Durability.Volatile
-    return Qos(rel, dur, Policy.History.KeepLast(depth), Policy.DataRepresentation(use_cdrv0_representation=True))
+    xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)  # plain CDR, as ROS 2 uses
+    return Qos(rel, dur, Policy.History.KeepLast(depth), xcdr1)
 
 
 SENSOR, RELIABLE, ODOM, LATCHED = qos(False, 5), qos(True, 10), qos(True, 50), qos(True, 1, True)
@@ -225,7 +209,7 @@ def read_bag(path, seconds):
             t0 = stamp_ns(msg) if t0 is None else t0
             if stamp_ns(msg) - t0 <= seconds * 1e9:
                 inputs.append((stamp_ns(msg), INPUTS[channel.topic][2], channel.topic, msg))
-            elif m.log_time - t0 > (seconds + 2) * 1e9:
+            elif stamp_ns(msg) - t0 > (seconds + 2) * 1e9:
                 break
     if statics is None or not any(i[2] == "/odom" for i in inputs):
         fail(f"{path}: no /tf_static, or no /odom in the first {seconds} s")
@@ -250,10 +234,7 @@ class Rig:
         self.start_r = r("rr/vinepilot/startReply", TriggerResponse, RELIABLE)
 
     def num(self, key):
-        try:
-            return int(self.status.get(key, "0"))
-        except ValueError:
-            fail(f"status {key} = {self.status[key]!r} is not a number")
+        return int(self.status.get(key) or 0)
 
     def pump(self):
         """Takes what came in; answers the node's task calls at once."""
@@ -288,11 +269,10 @@ class Rig:
             time.sleep(0.001)
 
     def discover(self):
-        writers = [*self.writers.values(), self.tf, self.task_w, self.start_w]
-        readers = [self.status_r, self.goal_r, self.task_r, self.start_r]
-        self.wait(lambda: all(w.get_matched_subscriptions() for w in writers)
-                  and all(r.get_matched_publications() for r in readers) and self.status,
-                  "the node's endpoints to match all of ours, and its first status", 30)
+        ws = [*self.writers.values(), self.tf, self.task_w, self.start_w]
+        rs = [self.status_r, self.goal_r, self.task_r, self.start_r]
+        self.wait(lambda: all(w.get_matched_subscriptions() for w in ws) and self.status
+                  and all(r.get_matched_publications() for r in rs), "the node to match our ends, and its status", 30)
 
     def call_start(self):
         guid = self.start_w.get_instance_handle() & (2**64 - 1)  # as rmw_cyclonedds: the writer's handle
@@ -343,25 +323,21 @@ def check(rig):
     rig.wait(lambda: rig.num("visited") >= 1 and rig.num("outcomes_in") >= len(rig.tasks) > 0
              and len(rig.goals) >= rig.num("goals_out"),
              "a vine visited, every task reply taken in, and every goal the status counts", 10)
-    s = rig.status
-    if all(x == "Idle" for x in rig.states):
-        fail("the state never left Idle")
-    if rig.num("frames_fed") <= 0:
-        fail(f"no frame fed (first_skip: {s.get('first_skip')!r})")
-    if s.get("bad_input") != "0":
-        fail(f"bad_input {s.get('bad_input')}: {s.get('last_bad')!r}")
-    if not rig.goals:
-        fail("no goal on /goal_pose")
-    for g in rig.goals:
-        p = g.pose.position
-        if g.header.frame_id != "odom" or not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
-            fail(f"a goal in frame {g.header.frame_id!r} at ({p.x}, {p.y}, {p.z})")
-    if rig.num("tasks_out") < 1:
-        fail(f"tasks_out {s.get('tasks_out')} but {len(rig.tasks)} task calls seen")
-    if rig.num("stale_outcomes") != 0:
-        fail(f"stale_outcomes {s['stale_outcomes']}: task replies not matched to their calls (the header?)")
-    if "Working" not in rig.states[:-1]:
-        fail(f"the state never went through Working and on: {' > '.join(rig.states)}")
+    s, n = rig.status, rig.num
+    odd = [g for g in rig.goals if g.header.frame_id != "odom"
+           or not all(map(math.isfinite, (g.pose.position.x, g.pose.position.y, g.pose.position.z)))]
+    for failed, why in [
+        (all(x == "Idle" for x in rig.states), "the state never left Idle"),
+        (n("frames_fed") <= 0, f"no frame fed (first_skip: {s.get('first_skip')!r})"),
+        (s.get("bad_input") != "0", f"bad_input {s.get('bad_input')}: {s.get('last_bad')!r}"),
+        (not rig.goals, "no goal on /goal_pose"),
+        (odd, f"a goal not in odom or not finite: {odd[:1]}"),
+        (n("tasks_out") < 1, f"tasks_out {n('tasks_out')} but {len(rig.tasks)} task calls seen"),
+        (n("stale_outcomes") != 0, f"stale_outcomes {n('stale_outcomes')}: task replies not matched to calls"),
+        ("Working" not in rig.states[:-1], f"the state never went through Working: {' > '.join(rig.states)}"),
+    ]:
+        if failed:
+            fail(why)
 
 
 def main():
@@ -382,11 +358,14 @@ def main():
     check(rig)
     s, seqs = rig.status, ", ".join(f"{t.sequence_number:#x}" for t in rig.tasks)
     print(f"cyclone_interop: OK in {time.monotonic() - t_start:.1f} s: {len(inputs)} messages of the first "
-          f"{a.seconds:g} s fed ({republished} republished), frames_fed {s['frames_fed']}, bad_input 0; "
-          f"start: {started.message!r}; states seen {' > '.join(dict.fromkeys(rig.states))} "
-          f"({len(rig.states) - 1} changes); {len(rig.goals)} goals in odom; {len(rig.tasks)} task calls "
-          f"answered (client id {rig.tasks[0].client_guid:#x}, sequence numbers {seqs}); visited {s['visited']}")
+          f"{a.seconds:g} s fed ({republished} republished), frames_fed {s['frames_fed']}, bad_input 0; start: "
+          f"{started.message!r}; states {', '.join(dict.fromkeys(rig.states))} ({len(rig.states) - 1} "
+          f"changes); {len(rig.goals)} goals in odom; {len(rig.tasks)} task calls answered (client id "
+          f"{rig.tasks[0].client_guid:#x}, sequence numbers {seqs}); visited {s['visited']}")
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except Exception as e:  # a DDS error, an unreadable bag, a status counter that is not a number
+        fail(f"{type(e).__name__}: {e}")
