@@ -407,3 +407,48 @@ fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
     assert_eq!(report["bad_input"]["encoding"], sent);
     drop(me);
 }
+
+/// Cyclone DDS (the middleware of `rmw_cyclonedds_cpp`, from PyPI, C library bundled) talks
+/// to the node with ROS 2's DDS naming and types written from the ROS 2 definitions
+/// (`tests/readers/cyclone_interop.py`): it publishes a simulated recording's images, camera
+/// info, odometry and mount, calls `start`, receives the goals and the status, and serves the
+/// task service.
+#[test]
+#[ignore = "needs a network namespace with loopback only: run by `cargo xtask ci` through tests/netns/run"]
+fn cyclone_dds_publishes_to_the_node_and_serves_its_task() {
+    in_netns();
+    let python = std::env::var("VINEPILOT_PY").expect(
+        "VINEPILOT_PY must name the python of a venv with cyclonedds and mcap (cargo xtask ci sets it)",
+    );
+    let d = dir("cyclone");
+    let o = Command::new(bin())
+        .args(["sim", "--scenario", "field-row-rendered", "--bag", "run.mcap"])
+        .args(["--out", "sim", "--force", "--no-timing"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    ok(&o, "sim --bag");
+    std::fs::write(
+        d.join("params.toml"),
+        "service_mapping = \"cyclone\"\narrival_tolerance_m = 1.0\n",
+    )
+    .unwrap();
+    let n = node(&d, 14, &["--params", "params.toml"]);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/readers/cyclone_interop.py");
+    let py = Command::new(python)
+        .args([script, "run.mcap", "--domain", "14", "--timeout", "120"])
+        .current_dir(&d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let p = wait(py, Duration::from_secs(180), "cyclone_interop.py");
+    interrupt(&n);
+    let no = wait(n, Duration::from_secs(60), "node");
+    eprintln!("{}", String::from_utf8_lossy(&p.stdout));
+    ok(&p, "cyclone_interop.py");
+    ok(&no, "node");
+    let report = json(&d.join("node.json"));
+    assert!(report["tasks_out"].as_u64().unwrap() >= 1);
+    assert_eq!(report["bad_input"]["encoding"], 0);
+}

@@ -54,9 +54,13 @@ impl TrunkDetector for Timed {
 /// What a node run measured.
 #[derive(Clone, Debug, Default)]
 pub struct Measured {
-    /// For each frame fed: wall milliseconds from its colour image's arrival (DDS's reception
-    /// time) to the status published after it, less the perception's own time.
+    /// For each frame fed: wall milliseconds from the arrival (DDS's reception time) of the
+    /// later of its colour image and the odometry that let it go, to the status published
+    /// after it, less the perception's own time: what the node adds.
     pub added_ms: Vec<f64>,
+    /// The same from the colour image's arrival, so including the wait for the odometry of its
+    /// stamp.
+    pub since_image_ms: Vec<f64>,
     /// The perception's time of each frame, milliseconds.
     pub perception_ms: Vec<f64>,
 }
@@ -203,6 +207,8 @@ pub fn run(
     let (mut last_odom, mut last_colour, mut last_any) = (Wall::now(), Wall::now(), Wall::now());
     let mut last_bad_report = (Wall::now(), 0u64);
     let mut markers_due_ns = 0u64;
+    // The latest odometry's arrival, ns since the epoch: a held frame goes once it is in.
+    let mut odom_at = 0i64;
     while !stop.load(Ordering::Relaxed) {
         let mut any = false;
         let (in0, bad0) = (brain.counts.inputs(), brain.counts.bad_total());
@@ -226,7 +232,8 @@ pub fn run(
         }
         let fed_before = brain.counts.frames_fed;
         let spent_before = perception_ns.load(Ordering::Relaxed);
-        while let Some((msg, _)) = odom.take().map_err(err("odometry"))? {
+        while let Some((msg, mi)) = odom.take().map_err(err("odometry"))? {
+            odom_at = mi.received_timestamp().map_or_else(epoch_ns, |t| t.to_nanos());
             brain.odometry(&msg);
             last_odom = Wall::now();
         }
@@ -273,9 +280,10 @@ pub fn run(
             if brain.counts.frames_fed > fed_before {
                 let spent = perception_ns.load(Ordering::Relaxed) - spent_before;
                 if let Some(at) = taken.remove(&brain.counts.last_frame_ns) {
-                    let total = (epoch_ns() - at) as f64 / 1e6;
+                    let now = epoch_ns();
                     let per = spent as f64 / 1e6;
-                    m.added_ms.push(total - per);
+                    m.since_image_ms.push((now - at) as f64 / 1e6 - per);
+                    m.added_ms.push((now - at.max(odom_at)) as f64 / 1e6 - per);
                     m.perception_ms.push(per);
                 }
             }

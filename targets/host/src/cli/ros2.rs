@@ -264,6 +264,7 @@ fn node_report(brain: &Brain, m: &Measured) -> String {
     let c = &brain.counts;
     let (med, p99) = median_p99(&m.added_ms);
     let (pm, pp99) = median_p99(&m.perception_ms);
+    let (im, ip99) = median_p99(&m.since_image_ms);
     let num = |v: f64| {
         if v.is_finite() {
             serde_json::json!(v)
@@ -290,6 +291,7 @@ fn node_report(brain: &Brain, m: &Measured) -> String {
             "frames": m.added_ms.len(),
             "added_median": num(med), "added_p99": num(p99),
             "perception_median": num(pm), "perception_p99": num(pp99),
+            "since_image_median": num(im), "since_image_p99": num(ip99),
         },
     });
     format!("{j:#}\n")
