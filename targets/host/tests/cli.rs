@@ -122,6 +122,27 @@ fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
         ),
         ("replay", vec!["replay", m, "--out", o], "missing.png"),
         ("bag", vec!["bag", m, "--out", o], "missing.png"),
+        ("node (params)", vec!["node", "--params", m], "missing.png"),
+        (
+            "node (domain)",
+            vec!["node", "--domain-id", "233"],
+            "--domain-id",
+        ),
+        (
+            "node (record-commands without record)",
+            vec!["node", "--record-commands", m],
+            "--record",
+        ),
+        (
+            "sim-robot (oracle)",
+            vec!["sim-robot", "--scenario", "field-row"],
+            "render",
+        ),
+        (
+            "sim-robot (scenario)",
+            vec!["sim-robot", "--scenario", "no-such-scenario"],
+            "no-such-scenario",
+        ),
         ("bag (value)", vec!["bag", m, "--task-s=-1"], "--task-s"),
         (
             "sim --bag (oracle)",

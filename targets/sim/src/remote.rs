@@ -329,3 +329,40 @@ impl Visits {
         self.vines.iter().filter(|v| v.1 > 0).count()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_robot_is_the_trials_and_refuses_what_it_cannot_play() {
+        let sc = Scenario::load("field-row-rendered").unwrap();
+        let mut r = SimRobot::new(&sc, 7, 0.9).unwrap();
+        assert_eq!((r.camera().width(), r.camera().height()), (256, 144));
+        // The first step renders a frame; the camera then skips a step (5 Hz at 10 Hz).
+        r.advance();
+        assert!(r.sense().image.is_some());
+        r.advance();
+        assert!(r.sense().image.is_none());
+        assert_eq!(r.now(), Instant::from_micros(200_000));
+        // A goal 1 m ahead is walked to and reported reached once.
+        let p = r.pose().odom;
+        r.go_to(Pose2::new(p.x + 1.0, p.y, p.yaw), false).unwrap();
+        let mut reached = 0;
+        for _ in 0..40 {
+            r.advance();
+            if r.progress().0 == MotionStatus::Reached {
+                reached += 1;
+            }
+        }
+        assert_eq!(reached, 1);
+        assert!(r.standing());
+        assert!(r.go_to(Pose2::new(f32::NAN, 0.0, 0.0), true).is_err());
+        let oracle = Scenario::load("field-row").unwrap();
+        assert!(SimRobot::new(&oracle, 7, 0.9).err().unwrap().contains("oracle"));
+        let mut faulty = sc.clone();
+        faulty.faults = Scenario::load("camera-loss").unwrap().faults;
+        let e = SimRobot::new(&faulty, 7, 0.9).err().unwrap();
+        assert!(e.contains("schedules faults"), "{e}");
+    }
+}
