@@ -422,7 +422,13 @@ fn cyclone_dds_publishes_to_the_node_and_serves_its_task() {
     );
     let d = dir("cyclone");
     let o = Command::new(bin())
-        .args(["sim", "--scenario", "field-row-rendered", "--bag", "run.mcap"])
+        .args([
+            "sim",
+            "--scenario",
+            "field-row-rendered",
+            "--bag",
+            "run.mcap",
+        ])
         .args(["--out", "sim", "--force", "--no-timing"])
         .current_dir(&d)
         .output()
@@ -434,7 +440,10 @@ fn cyclone_dds_publishes_to_the_node_and_serves_its_task() {
     )
     .unwrap();
     let n = node(&d, 14, &["--params", "params.toml"]);
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/readers/cyclone_interop.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/readers/cyclone_interop.py"
+    );
     let py = Command::new(python)
         .args([script, "run.mcap", "--domain", "14", "--timeout", "120"])
         .current_dir(&d)

@@ -18,17 +18,16 @@
 //! - A message that cannot be used is counted by kind with its first reason
 //!   ([`crate::status::Counts`]), never fed, never fatal.
 
+use crate::frames::Frames;
 use crate::params::{GoalMode, Params};
 use crate::status::{Bad, Counts};
 use std::collections::VecDeque;
-use vinepilot_core::camera::Intrinsics;
 use vinepilot_core::depth::DepthImage;
-use vinepilot_core::geometry::Transform;
 use vinepilot_core::mission::{Command, Event, Reason};
 use vinepilot_core::observation::CameraPose;
 use vinepilot_core::waypoint::Goal;
 use vinepilot_core::{Config, Instant, Navigator, Pose2};
-use vinepilot_rosbag::images::{self, Colour, Depth};
+use vinepilot_rosbag::images::{Colour, Depth};
 use vinepilot_rosbag::msgs::{CameraInfo, Image, Odometry, TransformStamped, yaw_of};
 use vinepilot_rosbag::read::PoseSample;
 use vinepilot_rosbag::tf;
@@ -36,11 +35,6 @@ use vinepilot_sim::EventSink;
 use vinepilot_sim::camera::FRAME_CAPACITY;
 use vinepilot_vision::{Rgb, TrunkDetector};
 
-/// Frames (colour, or paired and waiting for odometry) held at most; beyond, the oldest is
-/// dropped and counted.
-pub const MAX_HELD_FRAMES: usize = 8;
-/// Depth images kept for pairing.
-pub const MAX_HELD_DEPTH: usize = 8;
 /// Odometry samples kept for interpolation.
 pub const MAX_POSES: usize = 512;
 
@@ -84,13 +78,7 @@ pub struct Brain {
     t0_ns: Option<u64>,
     last_us: u64,
     poses: VecDeque<PoseSample>,
-    cam: Option<(Intrinsics, String)>,
-    statics: Vec<TransformStamped>,
-    mount: Option<Transform>,
-    colour: VecDeque<(u64, Colour)>,
-    depth: VecDeque<(u64, Depth)>,
-    held: VecDeque<(u64, Colour, Depth)>,
-    last_colour_ns: Option<u64>,
+    frames: Frames,
     /// The goal walked to, and its number.
     goal: Option<(Goal, u64)>,
     /// The task running: the time it was called (µs) and its number.
@@ -113,6 +101,7 @@ impl Brain {
     ) -> Result<Self, String> {
         let nav = Navigator::new(config).map_err(|e| format!("invalid configuration: {e}"))?;
         Ok(Self {
+            frames: Frames::new(&p),
             nav,
             p,
             rec,
@@ -120,13 +109,6 @@ impl Brain {
             t0_ns: None,
             last_us: 0,
             poses: VecDeque::new(),
-            cam: None,
-            statics: Vec::new(),
-            mount: None,
-            colour: VecDeque::new(),
-            depth: VecDeque::new(),
-            held: VecDeque::new(),
-            last_colour_ns: None,
             goal: None,
             task: None,
             counts: Counts::default(),
@@ -352,7 +334,7 @@ impl Brain {
             return;
         }
         if odom_s > self.p.odom_timeout_s {
-            while let Some((ns, _, _)) = self.held.pop_front() {
+            while let Some((ns, _, _)) = self.frames.next_due(|_| true) {
                 self.counts.frames_unplaced += 1;
                 let t = self.us(ns);
                 self.feed(
@@ -373,167 +355,37 @@ impl Brain {
 
     /// A `sensor_msgs/CameraInfo`.
     pub fn camera_info(&mut self, info: &CameraInfo) {
-        self.counts.info_in += 1;
-        let [fx, _, cx, _, fy, cy, ..] = info.k;
-        match Intrinsics::new(
-            fx as f32,
-            fy as f32,
-            cx as f32,
-            cy as f32,
-            info.width,
-            info.height,
-        ) {
-            Ok(c) => {
-                let frame = info.header.frame_id.clone();
-                if self.cam.as_ref().is_none_or(|(_, f)| *f != frame) {
-                    self.mount = None;
-                }
-                self.cam = Some((c, frame));
-                self.try_mount();
-            }
-            Err(e) => self.counts.bad(
-                Bad::CameraInfo,
-                &format!("camera info without a usable K ({e}): fx {fx}, fy {fy}"),
-            ),
-        }
+        self.frames.camera_info(info, &mut self.counts);
     }
 
     /// A `tf2_msgs/TFMessage` of static transforms.
     pub fn tf_static(&mut self, t: Vec<TransformStamped>) {
-        self.statics.extend(t);
-        self.statics.truncate(256);
-        self.mount = None;
-        self.try_mount();
+        self.frames.tf_static(t);
     }
 
-    fn try_mount(&mut self) {
-        if self.mount.is_none()
-            && let Some((_, frame)) = &self.cam
-        {
-            self.mount = tf::mount(&self.statics, &self.p.base_frame, frame).ok();
-        }
-    }
-
-    /// A colour `sensor_msgs/Image`.
+    /// A colour `sensor_msgs/Image`; its frame is fed if its pose is there.
     pub fn colour_image(&mut self, m: &Image) {
-        self.counts.colour_in += 1;
-        let Some(ns) = m.header.stamp.nanos() else {
-            return self
-                .counts
-                .bad(Bad::Step, "a colour image with an invalid stamp");
-        };
-        if self.last_colour_ns.is_some_and(|l| ns <= l) {
-            self.counts.duplicates += 1;
-            return;
-        }
-        match images::colour(m) {
-            Ok(c) => {
-                if !self.fits(c.width, c.height, "colour") {
-                    return;
-                }
-                self.last_colour_ns = Some(ns);
-                self.colour.push_back((ns, c));
-                if self.colour.len() > MAX_HELD_FRAMES {
-                    self.colour.pop_front();
-                    self.counts.frames_dropped += 1;
-                }
-                self.pair();
-            }
-            Err(e) => self
-                .counts
-                .bad(Bad::of(&e), &format!("{}: {e}", self.p.colour_topic)),
-        }
+        self.frames.colour_image(m, &mut self.counts);
+        self.feed_ready();
     }
 
-    /// A depth `sensor_msgs/Image`.
+    /// A depth `sensor_msgs/Image`; its frame is fed if its pose is there.
     pub fn depth_image(&mut self, m: &Image) {
-        self.counts.depth_in += 1;
-        let Some(ns) = m.header.stamp.nanos() else {
-            return self
-                .counts
-                .bad(Bad::Step, "a depth image with an invalid stamp");
-        };
-        if self.depth.iter().any(|d| d.0 == ns) {
-            self.counts.duplicates += 1;
-            return;
-        }
-        match images::depth(m) {
-            Ok(d) => {
-                if !self.fits(d.width, d.height, "depth") {
-                    return;
-                }
-                self.depth.push_back((ns, d));
-                if self.depth.len() > MAX_HELD_DEPTH {
-                    self.depth.pop_front();
-                }
-                self.pair();
-            }
-            Err(e) => self
-                .counts
-                .bad(Bad::of(&e), &format!("{}: {e}", self.p.depth_topic)),
-        }
+        self.frames.depth_image(m, &mut self.counts);
+        self.feed_ready();
     }
 
-    /// Does a `w`×`h` image match the camera info? Counted as a bad size if not; a frame
-    /// before any camera info is counted as skipped.
-    fn fits(&mut self, w: u32, h: u32, what: &str) -> bool {
-        match &self.cam {
-            None => {
-                self.counts.frames_skipped += 1;
-                self.counts.note_skip("no camera info yet");
-                false
-            }
-            Some((c, _)) if (c.width(), c.height()) != (w, h) => {
-                let why = format!(
-                    "{what} image {w}×{h} but the camera info says {}×{}",
-                    c.width(),
-                    c.height()
-                );
-                self.counts.bad(Bad::Size, &why);
-                false
-            }
-            Some(_) => true,
-        }
-    }
-
-    /// Pairs each waiting colour image with the depth nearest in stamp, once one is within
-    /// the tolerance; a pair is then held for its pose (fed now if the pose is there).
-    fn pair(&mut self) {
-        let tol = (self.p.pair_tolerance_ms * 1e6) as u64;
-        while let Some((ns, _)) = self.colour.front() {
-            let ns = *ns;
-            let best = self
-                .depth
-                .iter()
-                .enumerate()
-                .map(|(i, d)| (i, d.0.abs_diff(ns)))
-                .filter(|&(_, dt)| dt <= tol)
-                .min_by_key(|&(_, dt)| dt);
-            let Some((i, _)) = best else { break };
-            let Some((ns, c)) = self.colour.pop_front() else {
-                break;
-            };
-            let Some((_, d)) = self.depth.remove(i) else {
-                break;
-            };
-            self.held.push_back((ns, c, d));
-            if self.held.len() > MAX_HELD_FRAMES {
-                self.held.pop_front();
-                self.counts.frames_dropped += 1;
-            }
-        }
-        let latest = self.poses.back().map(|p| p.ns);
-        if let Some(l) = latest {
+    /// Feeds the held frames whose pose is there.
+    fn feed_ready(&mut self) {
+        if let Some(l) = self.poses.back().map(|p| p.ns) {
             self.feed_held(|f| f <= l);
         }
     }
 
     /// Feeds the held frames whose stamps pass `due`, in order.
     fn feed_held(&mut self, due: impl Fn(u64) -> bool) {
-        while self.held.front().is_some_and(|f| due(f.0)) {
-            if let Some((ns, c, d)) = self.held.pop_front() {
-                self.frame(ns, &c, &d);
-            }
+        while let Some((ns, c, d)) = self.frames.next_due(&due) {
+            self.frame(ns, &c, &d);
         }
     }
 
@@ -541,8 +393,12 @@ impl Brain {
     fn frame(&mut self, ns: u64, colour: &Colour, depth: &Depth) {
         let t = self.us(ns);
         let poses: Vec<PoseSample> = self.poses.iter().copied().collect();
-        let placed = match (&self.cam, &self.mount, tf::pose_at(&poses, ns)) {
-            (Some((cam, _)), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
+        let placed = match (
+            self.frames.camera(),
+            self.frames.mount(),
+            tf::pose_at(&poses, ns),
+        ) {
+            (Some(cam), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
             (_, None, _) => {
                 self.counts
                     .note_skip("no static transform to the camera yet");

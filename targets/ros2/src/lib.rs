@@ -5,12 +5,15 @@
 //! in [`brain`] without DDS; [`robot`] is the simulator as a ROS 2 robot
 //! (`vinepilot sim-robot`). `docs/ros2.md` has the graph, the parameters and the tests.
 //!
-//! Modules, lowest first: [`msgs`], [`params`], [`dds`], [`status`], [`brain`], [`node`],
-//! [`robot`].
+//! Modules, lowest first: [`msgs`], [`params`], [`dds`], [`status`], [`frames`], [`brain`], `calls` and [`node`],
+//! `ends` and [`robot`].
 #![deny(unsafe_code)]
 
 pub mod brain;
+mod calls;
 pub mod dds;
+mod ends;
+pub mod frames;
 pub mod msgs;
 pub mod node;
 pub mod params;

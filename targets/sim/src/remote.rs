@@ -359,7 +359,12 @@ mod tests {
         assert!(r.standing());
         assert!(r.go_to(Pose2::new(f32::NAN, 0.0, 0.0), true).is_err());
         let oracle = Scenario::load("field-row").unwrap();
-        assert!(SimRobot::new(&oracle, 7, 0.9).err().unwrap().contains("oracle"));
+        assert!(
+            SimRobot::new(&oracle, 7, 0.9)
+                .err()
+                .unwrap()
+                .contains("oracle")
+        );
         let mut faulty = sc.clone();
         faulty.faults = Scenario::load("camera-loss").unwrap().faults;
         let e = SimRobot::new(&faulty, 7, 0.9).err().unwrap();

@@ -15,6 +15,8 @@ pub const CRATES: &[&str] = &[
     "hal/src",
     "targets/vision/src",
     "targets/sim/src",
+    "targets/rosbag/src",
+    "targets/ros2/src",
     "targets/perception/src",
     "targets/host/src",
     "targets/firmware/src",

@@ -98,7 +98,10 @@ fn py_venv() -> String {
 }
 /// The venv's python, as the DDS tests read it (`VINEPILOT_PY`).
 fn py_python() -> String {
-    Path::new(&py_venv()).join("bin/python").display().to_string()
+    Path::new(&py_venv())
+        .join("bin/python")
+        .display()
+        .to_string()
 }
 
 /// A step's environment from constant pairs.

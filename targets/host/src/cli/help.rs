@@ -73,7 +73,7 @@ pub fn ros2() -> String {
     with(format!(
         "The ROS 2 distribution is chosen when vinepilot is built (feature `jazzy`, the default, or `humble` with --no-default-features); a wrong one breaks discovery. Defaults: the RealSense ROS 2 wrapper's topics, /odom, /tf_static, goals on /goal_pose (or Nav2's /navigate_to_pose), the arm's std_srvs/Trigger /vinepilot/task, status on /vinepilot/status, markers on /vinepilot/markers, operator services /vinepilot/{{start,pause,resume,estop,reset}}. sim-robot steps in lockstep with the node's status unless --realtime.\n\nLimits (docs/limits.md): parameter file up to {kib} KiB; up to {held} frames held for their pose or depth; status goal log of {log}. See docs/ros2.md.",
         kib = vinepilot_ros2::params::MAX_PARAMS_BYTES >> 10,
-        held = vinepilot_ros2::brain::MAX_HELD_FRAMES,
+        held = vinepilot_ros2::frames::MAX_HELD_FRAMES,
         log = vinepilot_ros2::status::GOAL_LOG,
     ))
 }

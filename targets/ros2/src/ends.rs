@@ -1,0 +1,365 @@
+//! sim-robot's DDS side ([`crate::robot`]): its endpoints on the node's default names (the
+//! RealSense wrapper's camera topics, `/odom`, `/goal_pose`, the `NavigateToPose` server, the
+//! arm's task service and the operator's `start`), what it publishes each step, and what it
+//! takes in from the node ([`Seen`]): the status, goals, cancels, result requests and task
+//! calls, and the answers it owes (goal results and task replies).
+
+use crate::dds::{self, err};
+use crate::msgs::{
+    DiagnosticArray, NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, PoseStamped,
+    TriggerRequest, TriggerResponse,
+};
+use crate::status::value;
+use ros2_client::action::{ActionServerQosPolicies, GoalStatusEnum};
+use ros2_client::{Node, ServiceMapping};
+use vinepilot_core::Pose2;
+use vinepilot_hal::{MotionStatus, TaskStatus};
+use vinepilot_rosbag::msgs::{CameraInfo, Image, Odometry, yaw_of};
+use vinepilot_rosbag::topics;
+use vinepilot_rosbag::write::{camera_info, header, odometry_message, stamp_ns};
+use vinepilot_sim::remote::Sensed;
+
+/// The endpoints.
+pub(crate) struct Ends {
+    pub(crate) colour: ros2_client::Publisher<Image>,
+    pub(crate) depth: ros2_client::Publisher<Image>,
+    pub(crate) info: ros2_client::Publisher<CameraInfo>,
+    pub(crate) odom: ros2_client::Publisher<Odometry>,
+    pub(crate) status: ros2_client::Subscription<DiagnosticArray>,
+    pub(crate) goal: ros2_client::Subscription<PoseStamped>,
+    pub(crate) action: ros2_client::action::ActionServer<
+        NavigateToPoseGoal,
+        NavigateToPoseResult,
+        NavigateToPoseFeedback,
+    >,
+    pub(crate) task: ros2_client::Server<TriggerRequest, TriggerResponse>,
+    pub(crate) start: ros2_client::Client<TriggerRequest, TriggerResponse>,
+}
+
+/// What the node said last, and what came from it.
+#[derive(Default)]
+pub(crate) struct Seen {
+    pub(crate) status: Option<DiagnosticArray>,
+    /// Goals received (topic messages, action goals and cancels), in order.
+    pub(crate) goals: Vec<(Pose2, char)>,
+    pub(crate) received: u64,
+    pub(crate) tasks: u64,
+    pub(crate) task_pending: Option<ros2_client::service::RmwRequestId>,
+    /// The pending call's task was started.
+    pub(crate) task_started: bool,
+    /// Goals acted on.
+    pub(crate) acted: usize,
+    /// The action goal walked to, and its result request if one came.
+    pub(crate) active: Option<(
+        ros2_client::action::GoalId,
+        Option<ros2_client::service::RmwRequestId>,
+    )>,
+    /// Results owed: goal, status.
+    pub(crate) owed: Vec<(ros2_client::action::GoalId, GoalStatusEnum)>,
+}
+
+pub(crate) fn num(s: &DiagnosticArray, key: &str) -> u64 {
+    value(s, key).and_then(|v| v.parse().ok()).unwrap_or(0)
+}
+
+/// What this side sent.
+#[derive(Default)]
+pub(crate) struct Sent {
+    pub(crate) odom: u64,
+    pub(crate) colour: u64,
+    pub(crate) depth: u64,
+    pub(crate) outcomes: u64,
+}
+
+pub(crate) fn ends(node: &mut Node) -> Result<Ends, String> {
+    let out = dds::reliable_qos(5);
+    let rel = dds::reliable_qos(50);
+    let pubr = |node: &mut Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
+        dds::topic(node, t, ty, q)
+    };
+    let t = pubr(node, topics::COLOUR, "sensor_msgs/Image", &out)?;
+    let colour = node.create_publisher(&t, None).map_err(err("colour"))?;
+    let t = pubr(node, topics::DEPTH, "sensor_msgs/Image", &out)?;
+    let depth = node.create_publisher(&t, None).map_err(err("depth"))?;
+    let t = pubr(node, topics::CAMERA_INFO, "sensor_msgs/CameraInfo", &out)?;
+    let info = node
+        .create_publisher(&t, None)
+        .map_err(err("camera info"))?;
+    let t = pubr(node, topics::ODOM, "nav_msgs/Odometry", &rel)?;
+    let odom = node.create_publisher(&t, None).map_err(err("odometry"))?;
+    let t = pubr(
+        node,
+        "/vinepilot/status",
+        "diagnostic_msgs/DiagnosticArray",
+        &dds::reliable_qos(10),
+    )?;
+    let status = node.create_subscription(&t, None).map_err(err("status"))?;
+    let t = pubr(
+        node,
+        "/goal_pose",
+        "geometry_msgs/PoseStamped",
+        &dds::reliable_qos(10),
+    )?;
+    let goal = node.create_subscription(&t, None).map_err(err("goal"))?;
+    let svc = dds::reliable_qos(10);
+    let action = node
+        .create_action_server::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
+            ServiceMapping::Enhanced,
+            &dds::name("/navigate_to_pose")?,
+            &dds::action_type("nav2_msgs/NavigateToPose"),
+            ActionServerQosPolicies {
+                goal_service: svc.clone(),
+                result_service: svc.clone(),
+                cancel_service: svc.clone(),
+                feedback_publisher: dds::reliable_qos(1),
+                status_publisher: dds::latched_qos(),
+            },
+        )
+        .map_err(err("NavigateToPose server"))?;
+    let task = node
+        .create_server(
+            ServiceMapping::Enhanced,
+            &dds::name("/vinepilot/task")?,
+            &dds::service_type("std_srvs/Trigger"),
+            svc.clone(),
+            svc.clone(),
+        )
+        .map_err(err("task service"))?;
+    let start = node
+        .create_client(
+            ServiceMapping::Enhanced,
+            &dds::name("/vinepilot/start")?,
+            &dds::service_type("std_srvs/Trigger"),
+            svc.clone(),
+            svc,
+        )
+        .map_err(err("start service"))?;
+    Ok(Ends {
+        colour,
+        depth,
+        info,
+        odom,
+        status,
+        goal,
+        action,
+        task,
+        start,
+    })
+}
+
+pub(crate) fn publish_pose(e: &Ends, s: &Sensed, sent: &mut Sent) -> Result<(), String> {
+    e.odom
+        .publish(odometry_message(stamp_ns(s.t), s.odom, s.twist))
+        .map_err(err("odometry"))?;
+    sent.odom += 1;
+    Ok(())
+}
+
+/// The frame's three messages (info, depth, colour); returned to publish again if lost.
+pub(crate) fn publish_frame(
+    e: &Ends,
+    s: &Sensed,
+    img: &vinepilot_sim::render::Image,
+    cam: &vinepilot_core::camera::Intrinsics,
+) -> Result<(Image, Image, CameraInfo), String> {
+    let ns = stamp_ns(s.t);
+    let info = camera_info(
+        vinepilot_rosbag::msgs::Time::from_nanos(ns),
+        topics::CAMERA_FRAME,
+        cam,
+    );
+    let depth = Image {
+        header: header(ns, topics::CAMERA_FRAME),
+        height: img.height,
+        width: img.width,
+        encoding: "32FC1".into(),
+        is_bigendian: 0,
+        step: img.width * 4,
+        data: img.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
+    };
+    let colour = Image {
+        header: header(ns, topics::CAMERA_FRAME),
+        height: img.height,
+        width: img.width,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: img.width * 3,
+        data: img.rgb.clone(),
+    };
+    let frame = (colour, depth, info);
+    send_frame(e, &frame)?;
+    Ok(frame)
+}
+
+pub(crate) fn send_frame(e: &Ends, f: &(Image, Image, CameraInfo)) -> Result<(), String> {
+    e.info.publish(f.2.clone()).map_err(err("camera info"))?;
+    e.depth.publish(f.1.clone()).map_err(err("depth"))?;
+    e.colour.publish(f.0.clone()).map_err(err("colour"))?;
+    Ok(())
+}
+
+/// Takes in what the node sent: status, goals, cancels, task calls, result requests.
+pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
+    while let Some((s, _)) = e.status.take().map_err(err("status"))? {
+        seen.status = Some(s);
+    }
+    while let Some((g, _)) = e.goal.take().map_err(err("goal"))? {
+        seen.received += 1;
+        let p = &g.pose;
+        seen.goals.push((
+            Pose2::new(
+                p.position.x as f32,
+                p.position.y as f32,
+                yaw_of(&p.orientation),
+            ),
+            '?',
+        ));
+    }
+    while let Some((id, req)) = e.action.receive_goal().map_err(err("action goal"))? {
+        e.action
+            .send_goal_response(
+                id,
+                ros2_client::action::SendGoalResponse {
+                    accepted: true,
+                    stamp: ros2_client::builtin_interfaces::Time::ZERO,
+                },
+            )
+            .map_err(err("action goal reply"))?;
+        if let Some((old, _)) = seen.active.take() {
+            seen.owed.push((old, GoalStatusEnum::Aborted));
+        }
+        seen.active = Some((req.goal_id, None));
+        seen.received += 1;
+        let p = &req.goal.pose.pose;
+        seen.goals.push((
+            Pose2::new(
+                p.position.x as f32,
+                p.position.y as f32,
+                yaw_of(&p.orientation),
+            ),
+            '?',
+        ));
+    }
+    // The node cancels only the goal it walks to, which is the active one here (the request's
+    // goal is not readable through ros2-client's synchronous server).
+    while let Some((id, _)) = e
+        .action
+        .receive_cancel_request()
+        .map_err(err("action cancel"))?
+    {
+        if let Some((g, _)) = seen.active.take() {
+            seen.owed.push((g, GoalStatusEnum::Canceled));
+        }
+        seen.received += 1;
+        seen.goals
+            .push((Pose2::new(f32::NAN, f32::NAN, f32::NAN), 's'));
+        e.action
+            .send_cancel_response(
+                id,
+                ros2_client::action_msgs::CancelGoalResponse {
+                    return_code: ros2_client::action_msgs::CancelGoalResponseEnum::None,
+                    goals_canceling: Vec::new(),
+                },
+            )
+            .map_err(err("action cancel reply"))?;
+    }
+    while let Some((id, req)) = e
+        .action
+        .receive_result_request()
+        .map_err(err("result request"))?
+    {
+        if let Some(a) = seen.active.as_mut().filter(|a| a.0 == req.goal_id) {
+            a.1 = Some(id);
+        } else {
+            pending_results(e, seen, Some((req.goal_id, id)))?;
+        }
+    }
+    while let Some((id, _)) = e.task.receive_request().map_err(err("task call"))? {
+        seen.tasks += 1;
+        seen.task_pending = Some(id);
+        seen.task_started = false;
+    }
+    Ok(())
+}
+
+/// Answers the result requests of goals that ended (one just asked, or owed before).
+pub(crate) fn pending_results(
+    e: &Ends,
+    seen: &mut Seen,
+    asked: Option<(
+        ros2_client::action::GoalId,
+        ros2_client::service::RmwRequestId,
+    )>,
+) -> Result<(), String> {
+    if let Some((goal, id)) = asked {
+        let st = seen
+            .owed
+            .iter()
+            .position(|o| o.0 == goal)
+            .map(|i| seen.owed.remove(i).1)
+            .unwrap_or(GoalStatusEnum::Aborted);
+        e.action
+            .send_result(
+                id,
+                ros2_client::action::GetResultResponse {
+                    status: st,
+                    result: NavigateToPoseResult::default(),
+                },
+            )
+            .map_err(err("action result"))?;
+    }
+    Ok(())
+}
+
+/// The walking controller's and the arm's outcomes, answered to the node.
+pub(crate) fn answer(
+    e: &Ends,
+    seen: &mut Seen,
+    m: MotionStatus,
+    t: TaskStatus,
+    sent: &mut Sent,
+) -> Result<(), String> {
+    let ended = match m {
+        MotionStatus::Reached => Some(GoalStatusEnum::Succeeded),
+        MotionStatus::Failed => Some(GoalStatusEnum::Aborted),
+        _ => None,
+    };
+    if let Some(st) = ended
+        && let Some((goal, req)) = seen.active.take()
+    {
+        match req {
+            Some(id) => e
+                .action
+                .send_result(
+                    id,
+                    ros2_client::action::GetResultResponse {
+                        status: st,
+                        result: NavigateToPoseResult::default(),
+                    },
+                )
+                .map_err(err("action result"))?,
+            None => seen.owed.push((goal, st)),
+        }
+        sent.outcomes += 1;
+    }
+    let done = match t {
+        TaskStatus::Done => Some(true),
+        TaskStatus::Failed => Some(false),
+        _ => None,
+    };
+    if let Some(ok) = done
+        && let Some(id) = seen.task_pending.take()
+    {
+        e.task
+            .send_response(
+                id,
+                TriggerResponse {
+                    success: ok,
+                    message: if ok { "done" } else { "failed" }.into(),
+                },
+            )
+            .map_err(err("task reply"))?;
+        sent.outcomes += 1;
+    }
+    Ok(())
+}
