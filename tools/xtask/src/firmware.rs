@@ -201,7 +201,7 @@ fn compare_log(dir: &Path, name: &str, log: &Path) -> Result<Option<String>, Str
     ok(
         Command::new(host_binary())
             .arg("replay")
-            .arg(&log)
+            .arg(log)
             .arg("--force")
             .arg("--out")
             .arg(&host),
@@ -229,7 +229,7 @@ fn compare_log(dir: &Path, name: &str, log: &Path) -> Result<Option<String>, Str
     // The host binary decodes both streams and names the first differing frame.
     let o = Command::new(host_binary())
         .arg("replay")
-        .arg(&log)
+        .arg(log)
         .arg("--force")
         .arg("--out")
         .arg(dir.join(format!("{name}.host-again.cmds")))
