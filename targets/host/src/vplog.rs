@@ -49,6 +49,16 @@ impl Recorder {
         &self.live
     }
 
+    /// The log's bytes so far.
+    pub fn len(&self) -> usize {
+        self.bytes.len()
+    }
+
+    /// Nothing recorded yet (not even the header).
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+
     /// Events recorded.
     pub fn events(&self) -> u32 {
         self.events

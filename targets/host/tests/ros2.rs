@@ -232,6 +232,13 @@ fn closed_loop(mode: &str, domain: u16) {
             }
         }
     }
+    // In lockstep the node is fed exactly the simulator's events (nothing depends on DDS
+    // timing), so the streams are identical, not only close.
+    assert_eq!(ours.len(), theirs.len(), "event counts differ");
+    assert!(
+        ours == theirs,
+        "the event streams differ (first difference above)"
+    );
     if let Some(i) = (0..n).find(|&i| {
         let (a, b) = (sim_goals[i], node_goals[i]);
         f32::hypot(a[0] - b[0], a[1] - b[1]) > 0.01
@@ -300,12 +307,23 @@ fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
     )
     .unwrap();
     let status = me.create_subscription::<DiagnosticArray>(&t, None).unwrap();
+    let t = dds::topic(
+        &me,
+        "/goal_pose",
+        "geometry_msgs/PoseStamped",
+        &dds::reliable_qos(10),
+    )
+    .unwrap();
+    let goals = me
+        .create_subscription::<vinepilot_rosbag::msgs::PoseStamped>(&t, None)
+        .unwrap();
     let found = smol::block_on(smol::future::or(
         async {
             colour.wait_for_subscription(&me).await;
             odom.wait_for_subscription(&me).await;
             info.wait_for_subscription(&me).await;
             status.wait_for_publisher(&me).await;
+            goals.wait_for_publisher(&me).await;
             true
         },
         async {
@@ -401,6 +419,16 @@ fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
     }
     assert_eq!(taken, 2, "the node took no odometry after the bad input");
     interrupt(&n);
+    // Its shutdown told the robot to stand where the odometry last put it.
+    let mut stop = None;
+    let t = Instant::now();
+    while stop.is_none() && t.elapsed() < Duration::from_secs(5) {
+        stop = goals.take().unwrap().map(|g| g.0);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let stop = stop.expect("a stop goal at shutdown");
+    assert_eq!(stop.header.frame_id, "odom");
+    assert!((stop.pose.position.x - 0.1).abs() < 1e-6, "{stop:?}");
     let o = wait(n, Duration::from_secs(30), "node");
     ok(&o, "node");
     let report = json(&d.join("node.json"));

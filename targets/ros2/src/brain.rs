@@ -37,19 +37,22 @@ use vinepilot_vision::{Rgb, TrunkDetector};
 
 /// Odometry samples kept for interpolation.
 pub const MAX_POSES: usize = 512;
+/// The watchdog's ticks are at least this far apart, µs of navigator time (the control
+/// period).
+pub const TICK_STEP_US: u64 = 100_000;
 
 /// What goes out after an input: the node sends it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Out {
-    /// Walk to this goal (a trunk's, or a walk ahead).
-    Goal(Goal),
+    /// Walk to this goal (a trunk's, or a walk ahead), number `n` of the goals sent.
+    Goal(Goal, u64),
     /// Stop: `topic` mode sends a goal at `at`, the latest odometry pose; `nav2` mode cancels.
     Stop {
         /// Where the robot stands, in `odom`.
         at: Pose2,
     },
-    /// Call the arm's task service.
-    CallTask,
+    /// Call the arm's task service: call number `n`.
+    CallTask(u64),
     /// The running task is abandoned (its reply will be ignored).
     AbortTask,
 }
@@ -76,7 +79,10 @@ pub struct Brain {
     rec: Option<Box<dyn EventSink>>,
     detector: Box<dyn TrunkDetector>,
     t0_ns: Option<u64>,
+    /// The latest event time, µs.
     last_us: u64,
+    /// The latest time that came from a message (not a watchdog tick), µs.
+    message_us: u64,
     poses: VecDeque<PoseSample>,
     frames: Frames,
     /// The goal walked to, and its number.
@@ -108,6 +114,7 @@ impl Brain {
             detector,
             t0_ns: None,
             last_us: 0,
+            message_us: 0,
             poses: VecDeque::new(),
             goal: None,
             task: None,
@@ -132,6 +139,11 @@ impl Brain {
         self.t0_ns
     }
 
+    /// The latest event time as a stamp, nanoseconds since the epoch (0 before any odometry).
+    pub fn stamp_ns(&self) -> u64 {
+        self.t0_ns.map_or(0, |t0| t0 + self.last_us * 1000)
+    }
+
     /// The latest odometry pose.
     pub fn pose(&self) -> Option<Pose2> {
         self.poses.back().map(|p| p.pose)
@@ -151,6 +163,9 @@ impl Brain {
     fn feed(&mut self, t_us: u64, e: &Event<'_>) {
         let t_us = t_us.max(self.last_us);
         self.last_us = t_us;
+        if !matches!(e, Event::Tick) {
+            self.message_us = t_us;
+        }
         let now = Instant::from_micros(t_us);
         if let Some(r) = self.rec.as_deref_mut() {
             r.event(now, e);
@@ -165,7 +180,7 @@ impl Brain {
                     self.counts
                         .goal_sent(if g.trunk.is_some() { 't' } else { 'w' });
                     self.goal = Some((g, self.counts.goals_out));
-                    self.out.push(Out::Goal(g));
+                    self.out.push(Out::Goal(g, self.counts.goals_out));
                 }
                 Command::Stop => {
                     let active = self.goal.take().is_some();
@@ -184,7 +199,7 @@ impl Brain {
                         [p.x, p.y]
                     });
                     self.task = Some((t_us, self.counts.tasks_out));
-                    self.out.push(Out::CallTask);
+                    self.out.push(Out::CallTask(self.counts.tasks_out));
                 }
                 Command::AbortTask => {
                     if self.task.take().is_some() {
@@ -278,7 +293,6 @@ impl Brain {
 
     /// A `NavigateToPose` result for goal number `seq`: reached or not (`nav2` mode).
     pub fn goal_outcome(&mut self, seq: u64, reached: bool) {
-        self.counts.outcomes_in += 1;
         if self.goal.is_some_and(|g| g.1 == seq) {
             self.goal = None;
             let e = if reached {
@@ -294,7 +308,6 @@ impl Brain {
 
     /// The arm's reply to task call number `seq`.
     pub fn task_reply(&mut self, seq: u64, success: bool) {
-        self.counts.outcomes_in += 1;
         if self.task.is_some_and(|t| t.1 == seq) {
             self.task = None;
             let e = if success {
@@ -327,9 +340,9 @@ impl Brain {
     /// The watchdog, with the wall time since the last odometry and the last colour image,
     /// seconds: odometry silent past its timeout lets the held frames go as frames without
     /// depth (they cannot be placed), so the navigator's sensor failsafe sees the loss; both
-    /// silent past theirs advance the navigator's time by a `Tick` at the last event time plus
-    /// `ticked_s` (the silence since the last input).
-    pub fn silence(&mut self, odom_s: f64, colour_s: f64, ticked_s: f64) {
+    /// silent past theirs advance the navigator's time by a `Tick` at the last message's time
+    /// plus the silence (the shorter of the two), at most one every [`TICK_STEP_US`].
+    pub fn silence(&mut self, odom_s: f64, colour_s: f64) {
         if self.t0_ns.is_none() {
             return;
         }
@@ -346,9 +359,11 @@ impl Brain {
                 );
             }
             if colour_s > self.p.camera_timeout_s {
-                let t = self.last_us + (ticked_s * 1e6) as u64;
-                self.counts.ticks += 1;
-                self.feed(t, &Event::Tick);
+                let t = self.message_us + (odom_s.min(colour_s) * 1e6) as u64;
+                if t >= self.last_us + TICK_STEP_US {
+                    self.counts.ticks += 1;
+                    self.feed(t, &Event::Tick);
+                }
             }
         }
     }
@@ -360,7 +375,7 @@ impl Brain {
 
     /// A `tf2_msgs/TFMessage` of static transforms.
     pub fn tf_static(&mut self, t: Vec<TransformStamped>) {
-        self.frames.tf_static(t);
+        self.frames.tf_static(t, &mut self.counts);
     }
 
     /// A colour `sensor_msgs/Image`; its frame is fed if its pose is there.

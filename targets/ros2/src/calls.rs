@@ -17,6 +17,10 @@ use std::time::Duration;
 use vinepilot_core::Pose2;
 use vinepilot_rosbag::write::header;
 
+/// Calls in flight kept at most of each kind (task calls, Nav2 goals waiting for acceptance,
+/// Nav2 results asked for); beyond, the oldest is abandoned and counted.
+pub const MAX_CALLS: usize = 64;
+
 /// The node's outgoing side and the calls in flight.
 pub(crate) struct Io<'p> {
     pub(crate) p: &'p Params,
@@ -51,9 +55,8 @@ pub(crate) struct Io<'p> {
 
 impl Io<'_> {
     fn stamped(&self, brain: &Brain, pose: Pose2) -> PoseStamped {
-        let ns = brain.t0_ns().unwrap_or(0) + brain.now_us() * 1000;
         PoseStamped {
-            header: header(ns, &self.p.odom_frame),
+            header: header(brain.stamp_ns(), &self.p.odom_frame),
             pose: status::pose_msg(pose, 0.0),
         }
     }
@@ -63,7 +66,7 @@ impl Io<'_> {
         let outs: Vec<Out> = brain.drain().collect();
         for o in outs {
             match o {
-                Out::Goal(g) => {
+                Out::Goal(g, n) => {
                     self.goals.push(g.pose);
                     if self.goals.len() > 64 {
                         self.goals.remove(0);
@@ -78,8 +81,12 @@ impl Io<'_> {
                                     behavior_tree: String::new(),
                                 })
                                 .map_err(err("NavigateToPose goal"))?;
-                            self.goal_reqs.push((req, id, brain.counts.goals_out));
+                            self.goal_reqs.push((req, id, n));
                             self.active = Some(id);
+                            if self.goal_reqs.len() > MAX_CALLS {
+                                self.goal_reqs.remove(0);
+                                brain.counts.calls_abandoned += 1;
+                            }
                         }
                     }
                 }
@@ -94,12 +101,16 @@ impl Io<'_> {
                         }
                     }
                 },
-                Out::CallTask => {
+                Out::CallTask(n) => {
                     let req = self
                         .task
                         .send_request(TriggerRequest::default())
                         .map_err(err("task call"))?;
-                    self.tasks.insert(req, brain.counts.tasks_out);
+                    self.tasks.insert(req, n);
+                    while self.tasks.len() > MAX_CALLS {
+                        self.tasks.pop_first();
+                        brain.counts.calls_abandoned += 1;
+                    }
                 }
                 Out::AbortTask => self.tasks.clear(),
             }
@@ -112,6 +123,7 @@ impl Io<'_> {
         let mut any = false;
         while let Some((id, r)) = self.task.receive_response().map_err(err("task reply"))? {
             any = true;
+            brain.counts.outcomes_in += 1;
             match self.tasks.remove(&id) {
                 Some(seq) => brain.task_reply(seq, r.success),
                 None => brain.counts.stale_outcomes += 1,
@@ -134,7 +146,14 @@ impl Io<'_> {
                             .request_result(id)
                             .map_err(err("NavigateToPose result request"))?;
                         self.results.push((rr, seq, id));
+                        if self.results.len() > MAX_CALLS {
+                            self.results.remove(0);
+                            brain.counts.calls_abandoned += 1;
+                        }
                     } else {
+                        if self.active == Some(id) {
+                            self.active = None;
+                        }
                         brain.goal_outcome(seq, false);
                     }
                 }
@@ -147,15 +166,14 @@ impl Io<'_> {
                 None => k += 1,
                 Some((st, _)) => {
                     any = true;
+                    brain.counts.outcomes_in += 1;
                     self.results.remove(k);
                     if self.active == Some(id) {
                         self.active = None;
                     }
-                    match st {
-                        GoalStatusEnum::Succeeded => brain.goal_outcome(seq, true),
-                        GoalStatusEnum::Canceled => brain.counts.stale_outcomes += 1,
-                        _ => brain.goal_outcome(seq, false),
-                    }
+                    // A goal cancelled by someone else (RViz, Nav2) failed; one the node
+                    // cancelled or replaced is no longer current, and the brain says so.
+                    brain.goal_outcome(seq, st == GoalStatusEnum::Succeeded);
                 }
             }
         }

@@ -9,9 +9,10 @@ use crate::msgs::{
     DiagnosticArray, NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult, PoseStamped,
     TriggerRequest, TriggerResponse,
 };
+use crate::params::Params;
 use crate::status::value;
+use ros2_client::Node;
 use ros2_client::action::{ActionServerQosPolicies, GoalStatusEnum};
-use ros2_client::{Node, ServiceMapping};
 use vinepilot_core::Pose2;
 use vinepilot_hal::{MotionStatus, TaskStatus};
 use vinepilot_rosbag::msgs::{CameraInfo, Image, Odometry, yaw_of};
@@ -56,10 +57,16 @@ pub(crate) struct Seen {
     )>,
     /// Results owed: goal, status.
     pub(crate) owed: Vec<(ros2_client::action::GoalId, GoalStatusEnum)>,
+    /// Task replies and action results sent (the node's `outcomes_in` counts them in).
+    pub(crate) answered: u64,
+    /// Goals whose kind was not in the status's goal log.
+    pub(crate) unknown_kinds: u64,
 }
 
-pub(crate) fn num(s: &DiagnosticArray, key: &str) -> u64 {
-    value(s, key).and_then(|v| v.parse().ok()).unwrap_or(0)
+/// The status's number `key` (`None`: missing or not a number, which lockstep never takes
+/// for caught up).
+pub(crate) fn num(s: &DiagnosticArray, key: &str) -> Option<u64> {
+    value(s, key).and_then(|v| v.parse().ok())
 }
 
 /// What this side sent.
@@ -68,44 +75,33 @@ pub(crate) struct Sent {
     pub(crate) odom: u64,
     pub(crate) colour: u64,
     pub(crate) depth: u64,
-    pub(crate) outcomes: u64,
 }
 
+/// The endpoints, on the node's default names ([`Params::default`]), with the node's QoS.
 pub(crate) fn ends(node: &mut Node) -> Result<Ends, String> {
+    let p = Params::default();
     let out = dds::reliable_qos(5);
     let rel = dds::reliable_qos(50);
-    let pubr = |node: &mut Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
-        dds::topic(node, t, ty, q)
-    };
-    let t = pubr(node, topics::COLOUR, "sensor_msgs/Image", &out)?;
+    let t = dds::topic(node, &p.colour_topic, "sensor_msgs/Image", &out)?;
     let colour = node.create_publisher(&t, None).map_err(err("colour"))?;
-    let t = pubr(node, topics::DEPTH, "sensor_msgs/Image", &out)?;
+    let t = dds::topic(node, &p.depth_topic, "sensor_msgs/Image", &out)?;
     let depth = node.create_publisher(&t, None).map_err(err("depth"))?;
-    let t = pubr(node, topics::CAMERA_INFO, "sensor_msgs/CameraInfo", &out)?;
+    let t = dds::topic(node, &p.camera_info_topic, "sensor_msgs/CameraInfo", &out)?;
     let info = node
         .create_publisher(&t, None)
         .map_err(err("camera info"))?;
-    let t = pubr(node, topics::ODOM, "nav_msgs/Odometry", &rel)?;
+    let t = dds::topic(node, &p.odom_topic, "nav_msgs/Odometry", &rel)?;
     let odom = node.create_publisher(&t, None).map_err(err("odometry"))?;
-    let t = pubr(
-        node,
-        "/vinepilot/status",
-        "diagnostic_msgs/DiagnosticArray",
-        &dds::reliable_qos(10),
-    )?;
+    let q = dds::reliable_qos(10);
+    let t = dds::topic(node, &p.status_topic, "diagnostic_msgs/DiagnosticArray", &q)?;
     let status = node.create_subscription(&t, None).map_err(err("status"))?;
-    let t = pubr(
-        node,
-        "/goal_pose",
-        "geometry_msgs/PoseStamped",
-        &dds::reliable_qos(10),
-    )?;
+    let t = dds::topic(node, &p.goal_topic, "geometry_msgs/PoseStamped", &q)?;
     let goal = node.create_subscription(&t, None).map_err(err("goal"))?;
     let svc = dds::reliable_qos(10);
     let action = node
         .create_action_server::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
-            ServiceMapping::Enhanced,
-            &dds::name("/navigate_to_pose")?,
+            p.service_mapping.dds(),
+            &dds::name(&p.nav2_action)?,
             &dds::action_type("nav2_msgs/NavigateToPose"),
             ActionServerQosPolicies {
                 goal_service: svc.clone(),
@@ -118,8 +114,8 @@ pub(crate) fn ends(node: &mut Node) -> Result<Ends, String> {
         .map_err(err("NavigateToPose server"))?;
     let task = node
         .create_server(
-            ServiceMapping::Enhanced,
-            &dds::name("/vinepilot/task")?,
+            p.service_mapping.dds(),
+            &dds::name(&p.task_service)?,
             &dds::service_type("std_srvs/Trigger"),
             svc.clone(),
             svc.clone(),
@@ -127,8 +123,8 @@ pub(crate) fn ends(node: &mut Node) -> Result<Ends, String> {
         .map_err(err("task service"))?;
     let start = node
         .create_client(
-            ServiceMapping::Enhanced,
-            &dds::name("/vinepilot/start")?,
+            p.service_mapping.dds(),
+            &dds::name(&format!("{}/start", p.operator_namespace))?,
             &dds::service_type("std_srvs/Trigger"),
             svc.clone(),
             svc,
@@ -205,15 +201,7 @@ pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
     }
     while let Some((g, _)) = e.goal.take().map_err(err("goal"))? {
         seen.received += 1;
-        let p = &g.pose;
-        seen.goals.push((
-            Pose2::new(
-                p.position.x as f32,
-                p.position.y as f32,
-                yaw_of(&p.orientation),
-            ),
-            '?',
-        ));
+        seen.goals.push((pose_of(&g), '?'));
     }
     while let Some((id, req)) = e.action.receive_goal().map_err(err("action goal"))? {
         e.action
@@ -225,20 +213,13 @@ pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
                 },
             )
             .map_err(err("action goal reply"))?;
-        if let Some((old, _)) = seen.active.take() {
-            seen.owed.push((old, GoalStatusEnum::Aborted));
+        // A new goal replaces the one walked to, as Nav2 preempts: that one is aborted.
+        if let Some(old) = seen.active.take() {
+            end_goal(e, seen, old, GoalStatusEnum::Aborted)?;
         }
         seen.active = Some((req.goal_id, None));
         seen.received += 1;
-        let p = &req.goal.pose.pose;
-        seen.goals.push((
-            Pose2::new(
-                p.position.x as f32,
-                p.position.y as f32,
-                yaw_of(&p.orientation),
-            ),
-            '?',
-        ));
+        seen.goals.push((pose_of(&req.goal.pose), '?'));
     }
     // The node cancels only the goal it walks to, which is the active one here (the request's
     // goal is not readable through ros2-client's synchronous server).
@@ -247,8 +228,8 @@ pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
         .receive_cancel_request()
         .map_err(err("action cancel"))?
     {
-        if let Some((g, _)) = seen.active.take() {
-            seen.owed.push((g, GoalStatusEnum::Canceled));
+        if let Some(old) = seen.active.take() {
+            end_goal(e, seen, old, GoalStatusEnum::Canceled)?;
         }
         seen.received += 1;
         seen.goals
@@ -271,7 +252,7 @@ pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
         if let Some(a) = seen.active.as_mut().filter(|a| a.0 == req.goal_id) {
             a.1 = Some(id);
         } else {
-            pending_results(e, seen, Some((req.goal_id, id)))?;
+            pending_results(e, seen, (req.goal_id, id))?;
         }
     }
     while let Some((id, _)) = e.task.receive_request().map_err(err("task call"))? {
@@ -282,33 +263,73 @@ pub(crate) fn take(e: &Ends, seen: &mut Seen) -> Result<(), String> {
     Ok(())
 }
 
-/// Answers the result requests of goals that ended (one just asked, or owed before).
-pub(crate) fn pending_results(
+/// The goal's pose in `odom`.
+fn pose_of(g: &PoseStamped) -> Pose2 {
+    let p = &g.pose;
+    Pose2::new(
+        p.position.x as f32,
+        p.position.y as f32,
+        yaw_of(&p.orientation),
+    )
+}
+
+/// Sends the result `st` of the action goal `id`, answering its result request `req`.
+fn send_result(
     e: &Ends,
     seen: &mut Seen,
-    asked: Option<(
+    req: ros2_client::service::RmwRequestId,
+    st: GoalStatusEnum,
+) -> Result<(), String> {
+    e.action
+        .send_result(
+            req,
+            ros2_client::action::GetResultResponse {
+                status: st,
+                result: NavigateToPoseResult::default(),
+            },
+        )
+        .map_err(err("action result"))?;
+    seen.answered += 1;
+    Ok(())
+}
+
+/// An action goal ended with `st`: its result goes now if it was asked for, else it is owed
+/// until the request comes.
+fn end_goal(
+    e: &Ends,
+    seen: &mut Seen,
+    (goal, req): (
+        ros2_client::action::GoalId,
+        Option<ros2_client::service::RmwRequestId>,
+    ),
+    st: GoalStatusEnum,
+) -> Result<(), String> {
+    match req {
+        Some(id) => send_result(e, seen, id, st),
+        None => {
+            seen.owed.push((goal, st));
+            Ok(())
+        }
+    }
+}
+
+/// Answers a result request for a goal that is not the one walked to: its owed result, or
+/// aborted if it is unknown.
+fn pending_results(
+    e: &Ends,
+    seen: &mut Seen,
+    (goal, id): (
         ros2_client::action::GoalId,
         ros2_client::service::RmwRequestId,
-    )>,
+    ),
 ) -> Result<(), String> {
-    if let Some((goal, id)) = asked {
-        let st = seen
-            .owed
-            .iter()
-            .position(|o| o.0 == goal)
-            .map(|i| seen.owed.remove(i).1)
-            .unwrap_or(GoalStatusEnum::Aborted);
-        e.action
-            .send_result(
-                id,
-                ros2_client::action::GetResultResponse {
-                    status: st,
-                    result: NavigateToPoseResult::default(),
-                },
-            )
-            .map_err(err("action result"))?;
-    }
-    Ok(())
+    let st = seen
+        .owed
+        .iter()
+        .position(|o| o.0 == goal)
+        .map(|i| seen.owed.remove(i).1)
+        .unwrap_or(GoalStatusEnum::Aborted);
+    send_result(e, seen, id, st)
 }
 
 /// The walking controller's and the arm's outcomes, answered to the node.
@@ -317,7 +338,6 @@ pub(crate) fn answer(
     seen: &mut Seen,
     m: MotionStatus,
     t: TaskStatus,
-    sent: &mut Sent,
 ) -> Result<(), String> {
     let ended = match m {
         MotionStatus::Reached => Some(GoalStatusEnum::Succeeded),
@@ -325,22 +345,9 @@ pub(crate) fn answer(
         _ => None,
     };
     if let Some(st) = ended
-        && let Some((goal, req)) = seen.active.take()
+        && let Some(active) = seen.active.take()
     {
-        match req {
-            Some(id) => e
-                .action
-                .send_result(
-                    id,
-                    ros2_client::action::GetResultResponse {
-                        status: st,
-                        result: NavigateToPoseResult::default(),
-                    },
-                )
-                .map_err(err("action result"))?,
-            None => seen.owed.push((goal, st)),
-        }
-        sent.outcomes += 1;
+        end_goal(e, seen, active, st)?;
     }
     let done = match t {
         TaskStatus::Done => Some(true),
@@ -359,7 +366,7 @@ pub(crate) fn answer(
                 },
             )
             .map_err(err("task reply"))?;
-        sent.outcomes += 1;
+        seen.answered += 1;
     }
     Ok(())
 }

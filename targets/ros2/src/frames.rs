@@ -34,6 +34,8 @@ pub struct Frames {
     depth: VecDeque<(u64, Depth)>,
     held: VecDeque<(u64, Colour, Depth)>,
     last_colour_ns: Option<u64>,
+    last_depth_ns: Option<u64>,
+    mount_error: Option<String>,
 }
 
 impl Frames {
@@ -51,6 +53,8 @@ impl Frames {
             depth: VecDeque::new(),
             held: VecDeque::new(),
             last_colour_ns: None,
+            last_depth_ns: None,
+            mount_error: None,
         }
     }
 
@@ -100,38 +104,62 @@ impl Frames {
         }
     }
 
-    /// A `tf2_msgs/TFMessage` of static transforms.
-    pub fn tf_static(&mut self, t: Vec<TransformStamped>) {
-        self.statics.extend(t);
-        self.statics.truncate(MAX_STATICS);
+    /// A `tf2_msgs/TFMessage` of static transforms: each replaces the one of its child frame
+    /// (a frame has one parent, as in tf2); beyond [`MAX_STATICS`] frames, new ones are
+    /// counted and dropped.
+    pub fn tf_static(&mut self, t: Vec<TransformStamped>, c: &mut Counts) {
+        for tr in t {
+            if let Some(old) = self
+                .statics
+                .iter_mut()
+                .find(|s| s.child_frame_id == tr.child_frame_id)
+            {
+                *old = tr;
+            } else if self.statics.len() < MAX_STATICS {
+                self.statics.push(tr);
+            } else {
+                c.statics_over += 1;
+            }
+        }
         self.mount = None;
         self.try_mount();
+    }
+
+    /// Why there is no mount yet (the static chain that is missing), if there is none.
+    pub fn mount_error(&self) -> Option<&str> {
+        self.mount_error.as_deref()
     }
 
     fn try_mount(&mut self) {
         if self.mount.is_none()
             && let Some((_, frame)) = &self.cam
         {
-            self.mount = tf::mount(&self.statics, &self.base_frame, frame).ok();
+            match tf::mount(&self.statics, &self.base_frame, frame) {
+                Ok(m) => (self.mount, self.mount_error) = (Some(m), None),
+                Err(e) => self.mount_error = Some(e.to_string()),
+            }
         }
     }
 
     /// A colour `sensor_msgs/Image`.
     pub fn colour_image(&mut self, m: &Image, c: &mut Counts) {
-        c.colour_in += 1;
         let Some(ns) = m.header.stamp.nanos() else {
+            c.colour_in += 1;
             return c.bad(Bad::Step, "a colour image with an invalid stamp");
         };
+        // An image at or before the last one's stamp (sent again, or out of order) is not
+        // taken in, only counted.
         if self.last_colour_ns.is_some_and(|l| ns <= l) {
             c.duplicates += 1;
             return;
         }
+        c.colour_in += 1;
+        self.last_colour_ns = Some(ns);
         match images::colour(m) {
             Ok(im) => {
                 if !self.fits(im.width, im.height, "colour", c) {
                     return;
                 }
-                self.last_colour_ns = Some(ns);
                 self.colour.push_back((ns, im));
                 if self.colour.len() > MAX_HELD_FRAMES {
                     self.colour.pop_front();
@@ -145,14 +173,16 @@ impl Frames {
 
     /// A depth `sensor_msgs/Image`.
     pub fn depth_image(&mut self, m: &Image, c: &mut Counts) {
-        c.depth_in += 1;
         let Some(ns) = m.header.stamp.nanos() else {
+            c.depth_in += 1;
             return c.bad(Bad::Step, "a depth image with an invalid stamp");
         };
-        if self.depth.iter().any(|d| d.0 == ns) {
+        if self.last_depth_ns.is_some_and(|l| ns <= l) {
             c.duplicates += 1;
             return;
         }
+        c.depth_in += 1;
+        self.last_depth_ns = Some(ns);
         match images::depth(m) {
             Ok(d) => {
                 if !self.fits(d.width, d.height, "depth", c) {
@@ -161,6 +191,7 @@ impl Frames {
                 self.depth.push_back((ns, d));
                 if self.depth.len() > MAX_HELD_DEPTH {
                     self.depth.pop_front();
+                    c.depth_dropped += 1;
                 }
                 self.pair(c);
             }
@@ -168,12 +199,14 @@ impl Frames {
         }
     }
 
-    /// Does a `w`×`h` image match the camera info? Counted as a bad size if not; a frame
-    /// before any camera info is counted as skipped.
+    /// Does a `w`×`h` image match the camera info? Counted as a bad size if not; a colour
+    /// image before any camera info is a frame skipped.
     fn fits(&self, w: u32, h: u32, what: &str, c: &mut Counts) -> bool {
         match &self.cam {
             None => {
-                c.frames_skipped += 1;
+                if what == "colour" {
+                    c.frames_skipped += 1;
+                }
                 c.note_skip("no camera info yet");
                 false
             }
@@ -191,7 +224,9 @@ impl Frames {
     }
 
     /// Pairs each waiting colour image with the depth nearest in stamp, once one is within
-    /// the tolerance; a pair is then held for its pose.
+    /// the tolerance; a pair is then held for its pose. A colour image that can no longer
+    /// get a depth (one past its tolerance has come; depth stamps only grow) is skipped and
+    /// counted, so it does not hold back the frames after it.
     fn pair(&mut self, counts: &mut Counts) {
         let tol = self.pair_tolerance_ns;
         while let Some((ns, _)) = self.colour.front() {
@@ -203,7 +238,18 @@ impl Frames {
                 .map(|(i, d)| (i, d.0.abs_diff(ns)))
                 .filter(|&(_, dt)| dt <= tol)
                 .min_by_key(|&(_, dt)| dt);
-            let Some((i, _)) = best else { break };
+            let Some((i, _)) = best else {
+                if self
+                    .last_depth_ns
+                    .is_some_and(|l| l > ns.saturating_add(tol))
+                {
+                    self.colour.pop_front();
+                    counts.frames_skipped += 1;
+                    counts.note_skip("no depth image within the pairing tolerance");
+                    continue;
+                }
+                break;
+            };
             let Some((ns, c)) = self.colour.pop_front() else {
                 break;
             };

@@ -10,7 +10,7 @@
 #![deny(unsafe_code)]
 
 pub mod brain;
-mod calls;
+pub mod calls;
 pub mod dds;
 mod ends;
 pub mod frames;

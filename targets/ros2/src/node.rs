@@ -14,7 +14,6 @@ use crate::msgs::{
 };
 use crate::params::{GoalMode, Params};
 use crate::status;
-use ros2_client::Node;
 use ros2_client::action::ActionClientQosPolicies;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
@@ -50,9 +49,17 @@ impl TrunkDetector for Timed {
     }
 }
 
+/// Latency samples kept at most (about 1.8 hours of frames at 30 a second); beyond, frames
+/// are counted in [`Measured::beyond`].
+pub const MAX_LATENCY_SAMPLES: usize = 200_000;
+/// Colour images whose arrival is remembered for the latency at most.
+pub const MAX_TIMED_IMAGES: usize = 64;
+
 /// What a node run measured.
 #[derive(Clone, Debug, Default)]
 pub struct Measured {
+    /// Frames not sampled past [`MAX_LATENCY_SAMPLES`].
+    pub beyond: u64,
     /// For each frame fed: wall milliseconds from the arrival (DDS's reception time) of the
     /// later of its colour image and the odometry that let it go, to the status published
     /// after it, less the perception's own time: what the node adds.
@@ -64,34 +71,60 @@ pub struct Measured {
     pub perception_ms: Vec<f64>,
 }
 
+impl Measured {
+    /// A frame whose status went out at `now`, its image and the odometry that let it go
+    /// arrived at `image` and `odom` (ns since the epoch), perception took `perception_ms`.
+    fn note(&mut self, now: i64, image: i64, odom: i64, perception_ms: f64) {
+        if self.added_ms.len() >= MAX_LATENCY_SAMPLES {
+            self.beyond += 1;
+            return;
+        }
+        self.since_image_ms
+            .push((now - image) as f64 / 1e6 - perception_ms);
+        self.added_ms
+            .push((now - image.max(odom)) as f64 / 1e6 - perception_ms);
+        self.perception_ms.push(perception_ms);
+    }
+}
+
 type Trigger = ros2_client::Server<TriggerRequest, TriggerResponse>;
 
 /// Runs the node on DDS domain `domain` until `stop` is set; `perception_ns` is the counter a
-/// [`Timed`] detector inside `brain` adds to. At the end a stop goes out.
+/// [`Timed`] detector inside `brain` adds to. At the end, or on an error once the node runs,
+/// a stop goes out. Returns what was measured, and the error that stopped the node if one did.
 pub fn run(
     p: &Params,
     brain: &mut Brain,
     domain: u16,
     stop: &AtomicBool,
     perception_ns: &AtomicU64,
-) -> Result<Measured, String> {
+) -> (Measured, Result<(), String>) {
+    let mut m = Measured::default();
+    let r = serve(p, brain, domain, stop, perception_ns, &mut m);
+    (m, r)
+}
+
+fn serve(
+    p: &Params,
+    brain: &mut Brain,
+    domain: u16,
+    stop: &AtomicBool,
+    perception_ns: &AtomicU64,
+    m: &mut Measured,
+) -> Result<(), String> {
     let mut node = dds::node(domain, "vinepilot")?;
     let sensor = dds::sensor_qos();
     let reliable = dds::reliable_qos(10);
-    let sub = |node: &mut Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
-        let topic = dds::topic(node, t, ty, q)?;
-        Ok::<_, String>(topic)
-    };
-    let t = sub(&mut node, &p.colour_topic, "sensor_msgs/Image", &sensor)?;
+    let t = dds::topic(&node, &p.colour_topic, "sensor_msgs/Image", &sensor)?;
     let colour = node
         .create_subscription::<Image>(&t, None)
         .map_err(err(&p.colour_topic))?;
-    let t = sub(&mut node, &p.depth_topic, "sensor_msgs/Image", &sensor)?;
+    let t = dds::topic(&node, &p.depth_topic, "sensor_msgs/Image", &sensor)?;
     let depth = node
         .create_subscription::<Image>(&t, None)
         .map_err(err(&p.depth_topic))?;
-    let t = sub(
-        &mut node,
+    let t = dds::topic(
+        &node,
         &p.camera_info_topic,
         "sensor_msgs/CameraInfo",
         &sensor,
@@ -100,22 +133,17 @@ pub fn run(
         .create_subscription::<CameraInfo>(&t, None)
         .map_err(err(&p.camera_info_topic))?;
     let odom_q = dds::reliable_qos(50);
-    let t = sub(&mut node, &p.odom_topic, "nav_msgs/Odometry", &odom_q)?;
+    let t = dds::topic(&node, &p.odom_topic, "nav_msgs/Odometry", &odom_q)?;
     let odom = node
         .create_subscription::<Odometry>(&t, None)
         .map_err(err(&p.odom_topic))?;
     let latched = dds::latched_qos();
-    let t = sub(
-        &mut node,
-        &p.tf_static_topic,
-        "tf2_msgs/TFMessage",
-        &latched,
-    )?;
+    let t = dds::topic(&node, &p.tf_static_topic, "tf2_msgs/TFMessage", &latched)?;
     let statics = node
         .create_subscription::<TfMessage>(&t, None)
         .map_err(err(&p.tf_static_topic))?;
-    let t = sub(
-        &mut node,
+    let t = dds::topic(
+        &node,
         &p.status_topic,
         "diagnostic_msgs/DiagnosticArray",
         &reliable,
@@ -123,8 +151,8 @@ pub fn run(
     let status_pub = node
         .create_publisher::<DiagnosticArray>(&t, None)
         .map_err(err(&p.status_topic))?;
-    let t = sub(
-        &mut node,
+    let t = dds::topic(
+        &node,
         &p.markers_topic,
         "visualization_msgs/MarkerArray",
         &reliable,
@@ -132,12 +160,7 @@ pub fn run(
     let markers_pub = node
         .create_publisher::<MarkerArray>(&t, None)
         .map_err(err(&p.markers_topic))?;
-    let t = sub(
-        &mut node,
-        &p.goal_topic,
-        "geometry_msgs/PoseStamped",
-        &reliable,
-    )?;
+    let t = dds::topic(&node, &p.goal_topic, "geometry_msgs/PoseStamped", &reliable)?;
     let goal_pub = node
         .create_publisher::<PoseStamped>(&t, None)
         .map_err(err(&p.goal_topic))?;
@@ -200,108 +223,116 @@ pub fn run(
         active: None,
         goals: Vec::new(),
     };
-    let mut m = Measured::default();
     // Each colour image's arrival (DDS's reception time, else the take), ns since the epoch.
     let mut taken: HashMap<u64, i64> = HashMap::new();
     let (mut last_odom, mut last_colour, mut last_any) = (Wall::now(), Wall::now(), Wall::now());
-    let mut last_bad_report = (Wall::now(), 0u64);
-    let mut markers_due_ns = 0u64;
-    // The latest odometry's arrival, ns since the epoch: a held frame goes once it is in.
-    let mut odom_at = 0i64;
-    while !stop.load(Ordering::Relaxed) {
-        let mut any = false;
-        let (in0, bad0) = (brain.counts.inputs(), brain.counts.bad_total());
-        while let Some((msg, _)) = statics.take().map_err(err("tf_static"))? {
-            brain.tf_static(msg.transforms);
-            any = true;
-        }
-        while let Some((msg, _)) = info.take().map_err(err("camera info"))? {
-            brain.camera_info(&msg);
-        }
-        while let Some((msg, mi)) = colour.take().map_err(err("colour"))? {
-            if let Some(ns) = msg.header.stamp.nanos() {
-                let at = mi
-                    .received_timestamp()
-                    .map_or_else(epoch_ns, |t| t.to_nanos());
-                taken.insert(ns, at);
-            }
-            brain.colour_image(&msg);
-            last_colour = Wall::now();
-        }
-        while let Some((msg, _)) = depth.take().map_err(err("depth"))? {
-            brain.depth_image(&msg);
-        }
-        let fed_before = brain.counts.frames_fed;
-        let spent_before = perception_ns.load(Ordering::Relaxed);
-        while let Some((msg, mi)) = odom.take().map_err(err("odometry"))? {
-            odom_at = mi
-                .received_timestamp()
-                .map_or_else(epoch_ns, |t| t.to_nanos());
-            brain.odometry(&msg);
-            last_odom = Wall::now();
-        }
-        any |= io.replies(brain)?;
-        for (press, server) in &operator {
-            while let Some((id, _)) = server.receive_request().map_err(err("operator service"))? {
-                let r = brain.press(*press);
-                let resp = TriggerResponse {
-                    success: r.is_ok(),
-                    message: r
-                        .err()
-                        .unwrap_or_else(|| format!("{:?}", brain.nav().state())),
-                };
-                server
-                    .send_response(id, resp)
-                    .map_err(err("operator service reply"))?;
+    let r = (|| -> Result<(), String> {
+        let mut last_bad_report = (Wall::now(), 0u64);
+        let mut markers_due_ns = 0u64;
+        // The latest odometry's arrival, ns since the epoch: a held frame goes once it is in.
+        let mut odom_at = 0i64;
+        while !stop.load(Ordering::Relaxed) {
+            let mut any = false;
+            let (in0, bad0) = (brain.counts.inputs(), brain.counts.bad_total());
+            let fed_before = brain.counts.frames_fed;
+            let spent_before = perception_ns.load(Ordering::Relaxed);
+            while let Some((msg, _)) = statics.take().map_err(err("tf_static"))? {
+                brain.tf_static(msg.transforms);
                 any = true;
             }
-        }
-        brain.silence(
-            last_odom.elapsed().as_secs_f64(),
-            last_colour.elapsed().as_secs_f64(),
-            last_any.elapsed().as_secs_f64(),
-        );
-        io.send(brain)?;
-        // A good input publishes the status; bad ones are reported at most once a second.
-        let bad = brain.counts.bad_total();
-        any |= brain.counts.inputs() - in0 > bad - bad0;
-        let bad_due =
-            bad > last_bad_report.1 && last_bad_report.0.elapsed() >= Duration::from_secs(1);
-        let heartbeat = last_any.elapsed() >= Duration::from_secs(1);
-        if any || bad_due || heartbeat {
-            last_any = Wall::now();
-            let stamp = brain.t0_ns().unwrap_or(0) + brain.now_us() * 1000;
-            let s = status::status(stamp, brain.nav(), brain.last_reason, &brain.counts);
-            status_pub.publish(s).map_err(err("status"))?;
-            if bad_due {
-                eprintln!(
-                    "node: {bad} bad inputs so far (last: {})",
-                    brain.counts.last_bad.as_deref().unwrap_or("?")
-                );
-                last_bad_report = (Wall::now(), bad);
+            while let Some((msg, _)) = info.take().map_err(err("camera info"))? {
+                brain.camera_info(&msg);
             }
-            if brain.counts.frames_fed > fed_before {
-                let spent = perception_ns.load(Ordering::Relaxed) - spent_before;
-                if let Some(at) = taken.remove(&brain.counts.last_frame_ns) {
-                    let now = epoch_ns();
-                    let per = spent as f64 / 1e6;
-                    m.since_image_ms.push((now - at) as f64 / 1e6 - per);
-                    m.added_ms.push((now - at.max(odom_at)) as f64 / 1e6 - per);
-                    m.perception_ms.push(per);
+            while let Some((msg, mi)) = colour.take().map_err(err("colour"))? {
+                if let Some(ns) = msg.header.stamp.nanos() {
+                    let at = mi
+                        .received_timestamp()
+                        .map_or_else(epoch_ns, |t| t.to_nanos());
+                    taken.insert(ns, at);
+                    if taken.len() > MAX_TIMED_IMAGES
+                        && let Some(&oldest) = taken.keys().min()
+                    {
+                        taken.remove(&oldest);
+                    }
+                }
+                brain.colour_image(&msg);
+                last_colour = Wall::now();
+            }
+            while let Some((msg, _)) = depth.take().map_err(err("depth"))? {
+                brain.depth_image(&msg);
+            }
+            while let Some((msg, mi)) = odom.take().map_err(err("odometry"))? {
+                odom_at = mi
+                    .received_timestamp()
+                    .map_or_else(epoch_ns, |t| t.to_nanos());
+                brain.odometry(&msg);
+                last_odom = Wall::now();
+            }
+            any |= io.replies(brain)?;
+            for (press, server) in &operator {
+                while let Some((id, _)) =
+                    server.receive_request().map_err(err("operator service"))?
+                {
+                    let r = brain.press(*press);
+                    let resp = TriggerResponse {
+                        success: r.is_ok(),
+                        message: r
+                            .err()
+                            .unwrap_or_else(|| format!("{:?}", brain.nav().state())),
+                    };
+                    server
+                        .send_response(id, resp)
+                        .map_err(err("operator service reply"))?;
+                    any = true;
                 }
             }
-            taken.retain(|&ns, _| ns > brain.counts.last_frame_ns);
-            if p.markers_hz > 0.0 && stamp >= markers_due_ns {
-                markers_due_ns = stamp + (1e9 / p.markers_hz) as u64;
-                let mk = status::markers(stamp, &p.odom_frame, brain.nav(), &io.goals);
-                markers_pub.publish(mk).map_err(err("markers"))?;
+            brain.silence(
+                last_odom.elapsed().as_secs_f64(),
+                last_colour.elapsed().as_secs_f64(),
+            );
+            io.send(brain)?;
+            // A good input publishes the status; bad ones are reported at most once a second.
+            let bad = brain.counts.bad_total();
+            any |= brain.counts.inputs() - in0 > bad - bad0;
+            let bad_due =
+                bad > last_bad_report.1 && last_bad_report.0.elapsed() >= Duration::from_secs(1);
+            let heartbeat = last_any.elapsed() >= Duration::from_secs(1);
+            if any || bad_due || heartbeat {
+                last_any = Wall::now();
+                let stamp = brain.stamp_ns();
+                let s = status::status(stamp, brain.nav(), brain.last_reason, &brain.counts);
+                status_pub.publish(s).map_err(err("status"))?;
+                if bad_due {
+                    eprintln!(
+                        "node: {bad} bad inputs so far (last: {})",
+                        brain.counts.last_bad.as_deref().unwrap_or("?")
+                    );
+                    last_bad_report = (Wall::now(), bad);
+                }
+                // The batch's last frame is timed, with the batch's perception time shared out
+                // (one frame a batch in lockstep).
+                let fed = brain.counts.frames_fed - fed_before;
+                if fed > 0 {
+                    let spent = perception_ns.load(Ordering::Relaxed) - spent_before;
+                    if let Some(at) = taken.remove(&brain.counts.last_frame_ns) {
+                        m.note(epoch_ns(), at, odom_at, spent as f64 / 1e6 / fed as f64);
+                    }
+                }
+                taken.retain(|&ns, _| ns > brain.counts.last_frame_ns);
+                if p.markers_hz > 0.0 && stamp >= markers_due_ns {
+                    markers_due_ns = stamp + (1e9 / p.markers_hz) as u64;
+                    let mk = status::markers(stamp, &p.odom_frame, brain.nav(), &io.goals);
+                    markers_pub.publish(mk).map_err(err("markers"))?;
+                }
+            } else {
+                std::thread::sleep(Duration::from_micros(500));
             }
-        } else {
-            std::thread::sleep(Duration::from_micros(500));
         }
-    }
-    io.shutdown(brain)?;
-    Ok(m)
+        Ok(())
+    })();
+    // The robot is told to stand even when the loop failed; the loop's error is the one told.
+    let down = io.shutdown(brain);
+    r.and(down)
 }
 
 /// The system clock, nanoseconds since the epoch (the clock of DDS's reception times).

@@ -53,6 +53,8 @@ pub struct RobotRun {
     pub sim_s: f64,
     /// Frames published again after a lockstep timeout.
     pub republished: u64,
+    /// Goals whose kind the status's goal log no longer held (walked to as walks ahead).
+    pub unknown_kinds: u64,
 }
 
 /// Runs `robot` against a node on DDS domain `domain` until the row is done (or the
@@ -103,6 +105,7 @@ pub fn run(
         final_state: String::new(),
         sim_s: 0.0,
         republished: 0,
+        unknown_kinds: 0,
     };
     let mut sent = Sent::default();
     publish_pose(&e, &robot.pose(), &mut sent)?;
@@ -143,7 +146,7 @@ pub fn run(
         publish_pose(&e, &s, &mut sent)?;
         settle(&e, &mut seen, &sent, pace, stop, &mut run, None)?;
         let (m, t) = robot.progress();
-        answer(&e, &mut seen, m, t, &mut sent)?;
+        answer(&e, &mut seen, m, t)?;
         settle(&e, &mut seen, &sent, pace, stop, &mut run, None)?;
         k += 1;
         if pace == Pace::Realtime {
@@ -160,6 +163,7 @@ pub fn run(
         .unwrap_or("?")
         .to_string();
     run.sim_s = robot.now().as_micros() as f64 / 1e6;
+    run.unknown_kinds = seen.unknown_kinds;
     Ok(run)
 }
 
@@ -167,7 +171,9 @@ pub fn run(
 /// each goal's kind comes from the status's `goal_log`.
 fn act(robot: &mut SimRobot, seen: &mut Seen) {
     let Some(s) = &seen.status else { return };
-    let out = num(s, "goals_out");
+    let Some(out) = num(s, "goals_out") else {
+        return;
+    };
     let log: Vec<char> = value(s, "goal_log").unwrap_or("").chars().collect();
     for i in seen.acted..seen.goals.len() {
         // Goal i (0-based) is number i + 1 of the node's `goals_out`.
@@ -177,7 +183,12 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
             .checked_sub(back + 1)
             .and_then(|j| log.get(j))
             .copied()
-            .unwrap_or('w');
+            .unwrap_or_else(|| {
+                // More goals in one step than the log holds: walked to, without the
+                // controller's trunk offset, and counted.
+                seen.unknown_kinds += 1;
+                'w'
+            });
         let (pose, k) = seen.goals[i];
         let kind = if k == 's' { 's' } else { kind };
         seen.goals[i].1 = kind;
@@ -255,12 +266,14 @@ fn settle(
             return Ok(());
         }
         if let Some(s) = &seen.status {
-            let caught_up = num(s, "odom_in") >= sent.odom
-                && num(s, "colour_in") >= sent.colour
-                && num(s, "depth_in") >= sent.depth
-                && num(s, "outcomes_in") >= sent.outcomes
-                && seen.received == num(s, "goals_out")
-                && seen.tasks == num(s, "tasks_out");
+            // Equal, not at least: each side counts the same things (new stamps, every
+            // answer), so a count ahead is a protocol fault that waits and is reported.
+            let caught_up = num(s, "odom_in") == Some(sent.odom)
+                && num(s, "colour_in") == Some(sent.colour)
+                && num(s, "depth_in") == Some(sent.depth)
+                && num(s, "outcomes_in") == Some(seen.answered)
+                && num(s, "goals_out") == Some(seen.received)
+                && num(s, "tasks_out") == Some(seen.tasks);
             if caught_up {
                 return Ok(());
             }
@@ -280,20 +293,21 @@ fn settle(
                 .status
                 .as_ref()
                 .map(|s| {
+                    let n = |k| num(s, k).map_or("?".to_string(), |v| v.to_string());
                     format!(
-                        "odom_in {} of {}, colour_in {} of {}, depth_in {} of {}, outcomes_in {} of {}, goals {} of {}, tasks {} of {}",
-                        num(s, "odom_in"),
+                        "odom_in {} of {}, colour_in {} of {}, depth_in {} of {}, outcomes_in {} of {}, goals received {} of {}, task calls received {} of {}",
+                        n("odom_in"),
                         sent.odom,
-                        num(s, "colour_in"),
+                        n("colour_in"),
                         sent.colour,
-                        num(s, "depth_in"),
+                        n("depth_in"),
                         sent.depth,
-                        num(s, "outcomes_in"),
-                        sent.outcomes,
+                        n("outcomes_in"),
+                        seen.answered,
                         seen.received,
-                        num(s, "goals_out"),
+                        n("goals_out"),
                         seen.tasks,
-                        num(s, "tasks_out")
+                        n("tasks_out")
                     )
                 })
                 .unwrap_or_else(|| "no status at all".into());

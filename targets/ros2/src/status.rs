@@ -46,13 +46,14 @@ pub const GOAL_LOG: usize = 16;
 pub struct Counts {
     /// Odometry messages taken in.
     pub odom_in: u64,
-    /// Colour images taken in.
+    /// Colour images taken in (each new stamp once; bad ones included).
     pub colour_in: u64,
-    /// Depth images taken in.
+    /// Depth images taken in (each new stamp once; bad ones included).
     pub depth_in: u64,
     /// Camera infos taken in.
     pub info_in: u64,
-    /// Goal results and task replies taken in.
+    /// Task replies and Nav2 results taken in, every one (current, late or for a replaced
+    /// goal).
     pub outcomes_in: u64,
     /// `topic` mode: arrivals judged from the odometry.
     pub arrivals: u64,
@@ -64,6 +65,8 @@ pub struct Counts {
     pub tasks_out: u64,
     /// The trunk the last task call is for: its estimate in `odom`, metres.
     pub task_trunk: Option<[f32; 2]>,
+    /// Calls in flight abandoned past [`crate::calls::MAX_CALLS`].
+    pub calls_abandoned: u64,
     /// Task calls unanswered within the timeout (failed).
     pub task_timeouts: u64,
     /// Outcomes of a goal or task that was no longer current (ignored).
@@ -78,13 +81,18 @@ pub struct Counts {
     pub first_skip: Option<String>,
     /// Frames dropped because more than the held limit waited.
     pub frames_dropped: u64,
+    /// Depth images dropped unpaired past the held limit.
+    pub depth_dropped: u64,
+    /// Static transforms dropped past [`crate::frames::MAX_STATICS`] frames.
+    pub statics_over: u64,
     /// Frames fed without depth because the odometry was silent.
     pub frames_unplaced: u64,
     /// Frames the detector failed on (fed without depth).
     pub detector_failed: u64,
     /// Observations beyond a frame's capacity (the wire's batch), dropped.
     pub observations_over: u64,
-    /// Images with the stamp of one already taken in (ignored).
+    /// Images at or before the stamp of the last one taken in (sent again, or out of order:
+    /// ignored).
     pub duplicates: u64,
     /// Watchdog ticks fed while every sensor was silent.
     pub ticks: u64,
@@ -189,11 +197,14 @@ pub fn status(
         ),
         kv("task_timeouts", c.task_timeouts),
         kv("stale_outcomes", c.stale_outcomes),
+        kv("calls_abandoned", c.calls_abandoned),
         kv("frames_fed", c.frames_fed),
         kv("last_frame_ns", c.last_frame_ns),
         kv("frames_skipped", c.frames_skipped),
         kv("first_skip", c.first_skip.as_deref().unwrap_or("")),
         kv("frames_dropped", c.frames_dropped),
+        kv("depth_dropped", c.depth_dropped),
+        kv("statics_over", c.statics_over),
         kv("frames_unplaced", c.frames_unplaced),
         kv("detector_failed", c.detector_failed),
         kv("observations_over", c.observations_over),

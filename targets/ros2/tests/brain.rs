@@ -275,9 +275,9 @@ fn arrival_is_judged_from_the_odometry_and_an_unanswered_task_times_out() {
         brain.depth_image(&depth(ns));
         brain.odometry(&odom(ns, 0.0, [0.0; 3]));
         let outs: Vec<Out> = brain.drain().collect();
-        if let Some(Out::Goal(g)) = outs
+        if let Some(Out::Goal(g, _)) = outs
             .iter()
-            .find(|o| matches!(o, Out::Goal(g) if g.trunk.is_some()))
+            .find(|o| matches!(o, Out::Goal(g, _) if g.trunk.is_some()))
         {
             break *g;
         }
@@ -303,7 +303,7 @@ fn arrival_is_judged_from_the_odometry_and_an_unanswered_task_times_out() {
     ns += 100_000_000;
     brain.odometry(&odometry_message(ns, goal.pose, [0.0; 3]));
     assert_eq!(brain.nav().state(), StateId::Working);
-    assert!(brain.drain().any(|o| o == Out::CallTask));
+    assert!(brain.drain().any(|o| o == Out::CallTask(1)));
     assert_eq!(brain.counts.arrivals, 1);
     // No reply: the task fails 1 s of message time later, and the call is abandoned.
     for _ in 0..10 {
@@ -325,4 +325,49 @@ fn arrival_is_judged_from_the_odometry_and_an_unanswered_task_times_out() {
     // A late reply to the abandoned call is ignored and counted.
     brain.task_reply(1, true);
     assert_eq!(brain.counts.stale_outcomes, 1);
+}
+
+#[test]
+fn silent_sensors_become_the_sensor_loss_the_mission_reacts_to() {
+    let mut r = rig(Params::default());
+    ready(&mut r);
+    r.brain.odometry(&odom(T0, 0.0, [0.0; 3]));
+    r.brain.press(Press::Start).unwrap();
+    // A frame comes but its odometry does not: after the odometry's timeout it is fed
+    // without depth (it cannot be placed).
+    let t1 = T0 + 100_000_000;
+    r.brain.colour_image(&colour(t1, "rgb8", 32, 96));
+    r.brain.depth_image(&depth(t1));
+    r.brain.silence(0.1, 0.0);
+    assert_eq!(r.brain.counts.frames_unplaced, 0, "within the timeout");
+    r.brain.silence(0.6, 0.0);
+    assert_eq!(r.brain.counts.frames_unplaced, 1);
+    assert_eq!(*r.calls.lock().unwrap(), 0, "never detected");
+    // Everything silent: ticks at the last event plus the silence drive the mission's
+    // watchdog into Degraded.
+    // The watchdog is called far more often than it ticks: one tick per 100 ms of silence,
+    // each at the last message's time plus the silence (never running ahead of the wall).
+    let mut s = 0.6;
+    while r.brain.nav().state() != StateId::Degraded && s < 10.0 {
+        s += 0.001;
+        r.brain.silence(s, s);
+    }
+    assert_eq!(r.brain.nav().state(), StateId::Degraded, "after {s} s");
+    let ticks = r.brain.counts.ticks;
+    assert!(
+        ticks > 0 && ticks as f64 <= (s - 0.6) * 10.0 + 2.0,
+        "{ticks} ticks in {s} s"
+    );
+    let last = r.brain.now_us();
+    assert!(
+        last as f64 <= 100_000.0 + s * 1e6 + 1.0,
+        "time ran ahead: {last} µs"
+    );
+    assert!(
+        r.events
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|e| e.ends_with("Frame(false)"))
+    );
 }

@@ -127,21 +127,9 @@ const PY_PACKAGES: &[&str] = &[
     "cyclonedds==11.0.1",
 ];
 /// The DDS tests (`targets/host/tests/ros2.rs`, ignored in a plain `cargo test`), run inside a
-/// network namespace holding only loopback (`tests/netns/run`); the build is the test step's.
-const ROS2_TESTS: &[&str] = &[
-    "cargo",
-    "test",
-    "--release",
-    "--locked",
-    "-p",
-    "vinepilot",
-    "--test",
-    "ros2",
-    "--",
-    "--ignored",
-    "--test-threads",
-    "1",
-];
+/// network namespace holding only loopback (`tests/netns/run`). With the test step's
+/// arguments and environment the build is the test step's: nothing is compiled again.
+const ROS2_TESTS: &[&str] = &["--test", "ros2", "--", "--ignored", "--test-threads", "1"];
 
 fn ci_steps() -> Vec<Step> {
     let tmp = firmware::target_dir().join("tmp");
@@ -223,11 +211,19 @@ fn ci_steps() -> Vec<Step> {
         // (the Cyclone DDS interop test uses its python).
         Step {
             program: Some("tests/netns/run".into()),
-            env: vec![("VINEPILOT_PY", py_python())],
+            env: owned(firmware::CLIPPY_ENV)
+                .into_iter()
+                .chain([("VINEPILOT_PY", py_python())])
+                .collect(),
             hint: "the DDS tests need a network namespace (root, or unprivileged user namespaces) and iproute2; .ci/run installs it",
             ..step("ros2 (netns)", &[])
         }
-        .with_args(ROS2_TESTS, &[]),
+        .with_args(
+            &std::iter::once("cargo")
+                .chain(firmware::TEST_ARGS.iter().copied())
+                .collect::<Vec<_>>(),
+            ROS2_TESTS,
+        ),
         step("qemu", &["xtask", "qemu"]),
         step("size", &["xtask", "size"]),
         host_step("demo", &["demo"]),

@@ -16,6 +16,7 @@ use vinepilot_ros2::brain::Brain;
 use vinepilot_ros2::node::{Measured, Timed};
 use vinepilot_ros2::params::{GoalMode, Params};
 use vinepilot_ros2::robot::Pace;
+use vinepilot_ros2::status::Bad;
 use vinepilot_sim::robot::RobotModel;
 use vinepilot_sim::scenario::{self, RobotKind};
 
@@ -106,18 +107,32 @@ pub struct NodeArgs {
     force: bool,
 }
 
+/// The recording, and whether it stopped at the log limit.
+struct Log {
+    rec: Recorder,
+    full: bool,
+}
+
 /// An event sink the CLI keeps a handle on, so the recording can be finished after the run.
-struct Shared(Arc<Mutex<Recorder>>);
+/// It stops recording (and says so at the end) before the log would pass what `replay`
+/// reads, [`crate::vplog::MAX_LOG_BYTES`].
+struct Shared(Arc<Mutex<Log>>);
 
 impl vinepilot_sim::EventSink for Shared {
     fn event(&mut self, now: Instant, event: &Event<'_>) {
-        if let Ok(mut r) = self.0.lock() {
-            r.event(now, event);
+        if let Ok(mut l) = self.0.lock() {
+            let room = crate::vplog::MAX_LOG_BYTES as usize - 2 * vinepilot_core::wire::MAX_FRAME;
+            l.full |= l.rec.len() >= room;
+            if !l.full {
+                l.rec.event(now, event);
+            }
         }
     }
     fn commands(&mut self, cmds: &[Command]) {
-        if let Ok(mut r) = self.0.lock() {
-            r.commands(cmds);
+        if let Ok(mut l) = self.0.lock()
+            && !l.full
+        {
+            l.rec.commands(cmds);
         }
     }
 }
@@ -186,10 +201,12 @@ pub fn node(a: &NodeArgs) -> Result<(), CliError> {
         inner: Box::new(vinepilot_perception::Pipeline(seg)),
         spent_ns: spent.clone(),
     };
-    let rec = a
-        .record
-        .as_ref()
-        .map(|_| Arc::new(Mutex::new(Recorder::new(cfg))));
+    let rec = a.record.as_ref().map(|_| {
+        Arc::new(Mutex::new(Log {
+            rec: Recorder::new(cfg),
+            full: false,
+        }))
+    });
     let sink = rec
         .as_ref()
         .map(|r| Box::new(Shared(r.clone())) as Box<dyn vinepilot_sim::EventSink>);
@@ -207,15 +224,23 @@ pub fn node(a: &NodeArgs) -> Result<(), CliError> {
         "node: on DDS domain {dom}, goals by {:?}, waiting for {} and {} (Ctrl-C stops)",
         p.goal_mode, p.colour_topic, p.odom_topic
     ));
-    let m = vinepilot_ros2::node::run(&p, &mut brain, dom, &stop, &spent).map_err(runtime)?;
+    // Whatever stopped the node, what it recorded and measured is written first.
+    let (m, served) = vinepilot_ros2::node::run(&p, &mut brain, dom, &stop, &spent);
     drop(brain.take_recorder());
     let mut said = vec![summary_line(&brain, &m)];
+    let mut full = None;
     if let (Some(path), Some(r)) = (&a.record, rec) {
-        let r = Arc::try_unwrap(r)
+        let Log { rec: r, full: cut } = Arc::try_unwrap(r)
             .map_err(|_| runtime("the recording is still in use"))?
             .into_inner()
             .map_err(|_| runtime("the recording was poisoned by a panic"))?;
         let (events, live) = (r.events(), r.live_commands().to_vec());
+        if cut {
+            full = Some(format!(
+                "the recording stopped after {events} events: a log holds at most {} MiB (what replay reads)",
+                crate::vplog::MAX_LOG_BYTES >> 20
+            ));
+        }
         let bytes = r.finish().map_err(runtime)?;
         std::fs::write(path, &bytes)
             .map_err(|e| runtime(format!("cannot write {}: {e}", path.display())))?;
@@ -230,8 +255,12 @@ pub fn node(a: &NodeArgs) -> Result<(), CliError> {
         std::fs::write(path, j)
             .map_err(|e| runtime(format!("cannot write {}: {e}", path.display())))?;
     }
+    served.map_err(|e| runtime(format!("the node stopped: {e}")))?;
     crate::say!("{}", said.join("; "));
-    Ok(())
+    match full {
+        Some(why) => Err(runtime(why)),
+        None => Ok(()),
+    }
 }
 
 /// The median and 99th percentile of `v`, milliseconds.
@@ -281,14 +310,19 @@ fn node_report(brain: &Brain, m: &Measured) -> String {
         "frames_dropped": c.frames_dropped,
         "duplicates": c.duplicates,
         "bad_input": {
-            "encoding": c.bad[0], "size": c.bad[1], "step": c.bad[2],
-            "camera_info": c.bad[3], "odometry": c.bad[4], "last": c.last_bad,
+            "encoding": c.bad[Bad::Encoding as usize],
+            "size": c.bad[Bad::Size as usize],
+            "step": c.bad[Bad::Step as usize],
+            "camera_info": c.bad[Bad::CameraInfo as usize],
+            "odometry": c.bad[Bad::Odometry as usize],
+            "last": c.last_bad,
         },
         "goals_out": c.goals_out,
         "tasks_out": c.tasks_out,
         "task_timeouts": c.task_timeouts,
         "latency_ms": {
             "frames": m.added_ms.len(),
+            "frames_beyond_the_sample_limit": m.beyond,
             "added_median": num(med), "added_p99": num(p99),
             "perception_median": num(pm), "perception_p99": num(pp99),
             "since_image_median": num(im), "since_image_p99": num(ip99),
@@ -374,6 +408,7 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
             "final_state": r.final_state,
             "sim_s": r.sim_s,
             "republished_frames": r.republished,
+            "goals_of_unknown_kind": r.unknown_kinds,
             "goals": goals,
         });
         std::fs::write(path, format!("{j:#}\n"))
