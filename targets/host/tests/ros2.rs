@@ -472,13 +472,13 @@ fn cyclone_dds_publishes_to_the_node_and_serves_its_task() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../tests/readers/cyclone_interop.py"
     );
-    let py = Command::new(python)
+    let py = Command::new(&python)
         .args([script, "run.mcap", "--domain", "14", "--timeout", "120"])
         .current_dir(&d)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap_or_else(|e| panic!("cannot run VINEPILOT_PY={python}: {e}"));
     let p = wait(py, Duration::from_secs(180), "cyclone_interop.py");
     interrupt(&n);
     let no = wait(n, Duration::from_secs(60), "node");

@@ -16,8 +16,7 @@ use ros2_client::action::{ActionServerQosPolicies, GoalStatusEnum};
 use vinepilot_core::Pose2;
 use vinepilot_hal::{MotionStatus, TaskStatus};
 use vinepilot_rosbag::msgs::{CameraInfo, Image, Odometry, yaw_of};
-use vinepilot_rosbag::topics;
-use vinepilot_rosbag::write::{camera_info, header, odometry_message, stamp_ns};
+use vinepilot_rosbag::write::{frame_messages, odometry_message, stamp_ns};
 use vinepilot_sim::remote::Sensed;
 
 /// The endpoints.
@@ -158,31 +157,7 @@ pub(crate) fn publish_frame(
     img: &vinepilot_sim::render::Image,
     cam: &vinepilot_core::camera::Intrinsics,
 ) -> Result<(Image, Image, CameraInfo), String> {
-    let ns = stamp_ns(s.t);
-    let info = camera_info(
-        vinepilot_rosbag::msgs::Time::from_nanos(ns),
-        topics::CAMERA_FRAME,
-        cam,
-    );
-    let depth = Image {
-        header: header(ns, topics::CAMERA_FRAME),
-        height: img.height,
-        width: img.width,
-        encoding: "32FC1".into(),
-        is_bigendian: 0,
-        step: img.width * 4,
-        data: img.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
-    };
-    let colour = Image {
-        header: header(ns, topics::CAMERA_FRAME),
-        height: img.height,
-        width: img.width,
-        encoding: "rgb8".into(),
-        is_bigendian: 0,
-        step: img.width * 3,
-        data: img.rgb.clone(),
-    };
-    let frame = (colour, depth, info);
+    let frame = frame_messages(stamp_ns(s.t), img, cam);
     send_frame(e, &frame)?;
     Ok(frame)
 }

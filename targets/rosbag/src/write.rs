@@ -26,6 +26,30 @@ use vinepilot_sim::world::Truth;
 use vinepilot_sim::{Press, SimPose, Tap};
 use vinepilot_vision::TrunkPoint;
 
+/// A rendered frame as the RealSense ROS 2 wrapper's messages at stamp `ns`: colour `rgb8`,
+/// aligned depth `32FC1` (the renderer's own floats, metres) and the camera info of `cam`, in
+/// the colour camera's optical frame.
+pub fn frame_messages(ns: u64, img: &Rendered, cam: &Intrinsics) -> (Image, Image, CameraInfo) {
+    let image = |encoding: &str, bytes: u32, data: Vec<u8>| Image {
+        header: header(ns, topics::CAMERA_FRAME),
+        height: img.height,
+        width: img.width,
+        encoding: encoding.into(),
+        is_bigendian: 0,
+        step: img.width * bytes,
+        data,
+    };
+    (
+        image("rgb8", 3, img.rgb.clone()),
+        image(
+            "32FC1",
+            4,
+            img.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
+        ),
+        camera_info(Time::from_nanos(ns), topics::CAMERA_FRAME, cam),
+    )
+}
+
 /// The simulated recording's clock starts here: 2026-01-01T00:00:00Z, nanoseconds since the
 /// epoch (trial time 0).
 pub const SIM_EPOCH_NS: u64 = 1_767_225_600 * 1_000_000_000;
@@ -329,27 +353,9 @@ impl<W: Write + Seek> Tap for SimBag<W> {
             return;
         };
         let ns = stamp_ns(t);
-        let colour = Image {
-            header: header(ns, topics::CAMERA_FRAME),
-            height: img.height,
-            width: img.width,
-            encoding: "rgb8".into(),
-            is_bigendian: 0,
-            step: img.width * 3,
-            data: img.rgb.clone(),
-        };
+        let (colour, depth, info) = frame_messages(ns, img, &cam);
         self.put(topics::COLOUR, "sensor_msgs/msg/Image", ns, &colour);
-        let depth = Image {
-            header: header(ns, topics::CAMERA_FRAME),
-            height: img.height,
-            width: img.width,
-            encoding: "32FC1".into(),
-            is_bigendian: 0,
-            step: img.width * 4,
-            data: img.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
-        };
         self.put(topics::DEPTH, "sensor_msgs/msg/Image", ns, &depth);
-        let info = camera_info(Time::from_nanos(ns), topics::CAMERA_FRAME, &cam);
         self.put(topics::CAMERA_INFO, "sensor_msgs/msg/CameraInfo", ns, &info);
         self.frames += 1;
     }

@@ -272,20 +272,7 @@ impl SimRobot {
         let Some(a) = self.truth.aisles.get(self.aisle).copied() else {
             return false;
         };
-        let w = &mut self.walker;
-        let (dx, dy, dyaw) = (
-            a.start.x_m - w.truth.x_m,
-            a.start.y_m - w.truth.y_m,
-            a.start.yaw_rad - w.truth.yaw_rad,
-        );
-        let d = w.odom.yaw_rad - w.truth.yaw_rad;
-        let (c, s) = (d.cos(), d.sin());
-        w.truth = a.start;
-        w.odom = SimPose::new(
-            w.odom.x_m + c * dx - s * dy,
-            w.odom.y_m + s * dx + c * dy,
-            w.odom.yaw_rad + dyaw,
-        );
+        self.walker.carry_to(a.start);
         self.now = self.now + Duration::from_secs(20);
         // The trial's loop spends a control step on the turn (no frame), so the camera keeps
         // its phase.

@@ -128,6 +128,24 @@ impl Walker {
         }
     }
 
+    /// The operator carries the robot to `start` (round the headland into the next aisle):
+    /// the odometry moves by the same motion, seen from its own frame.
+    pub(crate) fn carry_to(&mut self, start: SimPose) {
+        let (dx, dy, dyaw) = (
+            start.x_m - self.truth.x_m,
+            start.y_m - self.truth.y_m,
+            start.yaw_rad - self.truth.yaw_rad,
+        );
+        let d = self.odom.yaw_rad - self.truth.yaw_rad;
+        let (c, s) = (d.cos(), d.sin());
+        self.truth = start;
+        self.odom = SimPose::new(
+            self.odom.x_m + c * dx - s * dy,
+            self.odom.y_m + s * dx + c * dy,
+            self.odom.yaw_rad + dyaw,
+        );
+    }
+
     /// Moves the odometry frame by (`dx`, `dy`) metres: an odometry jump; the robot stays put.
     pub(crate) fn jump(&mut self, dx: f64, dy: f64) {
         self.odom.x_m += dx;

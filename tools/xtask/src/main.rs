@@ -96,10 +96,13 @@ fn py_venv() -> String {
         .display()
         .to_string()
 }
-/// The venv's python, as the DDS tests read it (`VINEPILOT_PY`).
+/// The venv's python, as the DDS tests read it (`VINEPILOT_PY`): an absolute path, because
+/// the tests run it from folders of their own (the target dir may be relative).
 fn py_python() -> String {
-    Path::new(&py_venv())
-        .join("bin/python")
+    let p = Path::new(&py_venv()).join("bin/python");
+    std::env::current_dir()
+        .map(|d| d.join(&p))
+        .unwrap_or(p)
         .display()
         .to_string()
 }

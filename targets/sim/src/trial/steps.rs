@@ -5,7 +5,6 @@ use super::fed::{Fed, Press};
 use crate::camera::Camera;
 use crate::detector::Detector;
 use crate::driver::{self, Heard};
-use crate::pose::SimPose;
 use crate::rng::Rng;
 use crate::scenario::{Fault, FaultKind, Scenario};
 use crate::score::{self, Injected, Ledger, Trial, describe, note_trunks};
@@ -210,20 +209,7 @@ impl<'a, 'r> Run<'a, 'r> {
         let Some(a) = self.truth.aisles.get(self.aisle).copied() else {
             return Flow::Over;
         };
-        let w = self.body.inner_mut();
-        let (dx, dy, dyaw) = (
-            a.start.x_m - w.truth.x_m,
-            a.start.y_m - w.truth.y_m,
-            a.start.yaw_rad - w.truth.yaw_rad,
-        );
-        let d = w.odom.yaw_rad - w.truth.yaw_rad;
-        let (c, s) = (d.cos(), d.sin());
-        w.truth = a.start;
-        w.odom = SimPose::new(
-            w.odom.x_m + c * dx - s * dy,
-            w.odom.y_m + s * dx + c * dy,
-            w.odom.yaw_rad + dyaw,
-        );
+        self.body.inner_mut().carry_to(a.start);
         self.clock.advance(Duration::from_secs(20));
         self.start();
         Flow::Turned
