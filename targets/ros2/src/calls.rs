@@ -197,7 +197,7 @@ impl Io<'_> {
             (None, None) => {}
         }
         // Give the last messages time to leave before the participant goes.
-        std::thread::sleep(Duration::from_millis(300));
+        std::thread::sleep(Duration::from_millis(500));
         Ok(())
     }
 }

@@ -132,7 +132,11 @@ fn serve(
     let info = node
         .create_subscription::<CameraInfo>(&t, None)
         .map_err(err(&p.camera_info_topic))?;
-    let odom_q = dds::reliable_qos(50);
+    let odom_q = if p.odom_reliable {
+        dds::reliable_qos(50)
+    } else {
+        dds::sensor_qos().history(ros2_client::qos::History::KeepLast { depth: 50 })
+    };
     let t = dds::topic(&node, &p.odom_topic, "nav_msgs/Odometry", &odom_q)?;
     let odom = node
         .create_subscription::<Odometry>(&t, None)

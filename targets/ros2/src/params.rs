@@ -56,6 +56,10 @@ pub struct Params {
     pub camera_info_topic: String,
     /// `nav_msgs/Odometry`: the robot's pose in `odom`.
     pub odom_topic: String,
+    /// Subscribe to the odometry reliably (ROS 2's default profile, keep last 50). `false`:
+    /// best effort, which an odometry published with sensor-data QoS needs (a reliable reader
+    /// does not match a best-effort writer).
+    pub odom_reliable: bool,
     /// Static TF (transient local): the camera's mount, `base_frame` → the camera info's frame.
     pub tf_static_topic: String,
     /// The body frame.
@@ -106,6 +110,7 @@ impl Default for Params {
             depth_topic: topics::DEPTH.into(),
             camera_info_topic: topics::CAMERA_INFO.into(),
             odom_topic: topics::ODOM.into(),
+            odom_reliable: true,
             tf_static_topic: topics::TF_STATIC.into(),
             base_frame: topics::BASE_FRAME.into(),
             odom_frame: topics::ODOM_FRAME.into(),
@@ -230,6 +235,9 @@ mod tests {
         assert_eq!(p.goal_mode, GoalMode::Nav2);
         assert_eq!(p.task_timeout_s, 5.0);
         assert_eq!(p.odom_topic, "/odom");
+        assert!(p.odom_reliable);
+        let be = Params::from_toml("odom_reliable = false\n", "p.toml").unwrap();
+        assert!(!be.odom_reliable);
         let e = Params::from_toml("\n\nodom = \"/x\"\n", "p.toml").unwrap_err();
         assert!(
             e.starts_with("p.toml (line 3): unknown field `odom`"),
