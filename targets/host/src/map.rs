@@ -69,6 +69,44 @@ fn draw_row(
     Ok(())
 }
 
+/// The goals' red.
+const GOAL_C: RGBColor = RGBColor(220, 30, 30);
+
+/// The goals sent, metres: red crosses.
+fn draw_goals(chart: &mut TopView<'_, '_>, goals: impl Iterator<Item = (f64, f64)>) -> DrawResult {
+    chart
+        .draw_series(goals.map(|g| Cross::new(g, 6, GOAL_C.stroke_width(2))))?
+        .label("waypoints")
+        .legend(move |(x, y)| Cross::new((x, y), 5, GOAL_C.stroke_width(2)));
+    Ok(())
+}
+
+/// The odometry's path, metres (orange, `width` px), as `label`.
+fn draw_odometry(
+    chart: &mut TopView<'_, '_>,
+    path: impl Iterator<Item = (f64, f64)>,
+    label: &str,
+    width: u32,
+) -> DrawResult {
+    let odom_c = RGBColor(240, 140, 0);
+    chart
+        .draw_series(LineSeries::new(path, odom_c.stroke_width(width)))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], odom_c));
+    Ok(())
+}
+
+/// The legend box.
+fn draw_legend<'a, 'b: 'a>(chart: &mut TopView<'a, 'b>) -> DrawResult {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
 /// Draws `trial` (and, for several trials, the error histogram of `report`) into `path`.
 pub fn draw(
     path: &Path,
@@ -184,16 +222,7 @@ pub fn draw(
     if let Some((o, d)) = trial.row {
         draw_row(&mut chart, o, d, (x1 - x0).max(y1 - y0))?;
     }
-    let goal_c = RGBColor(220, 30, 30);
-    chart
-        .draw_series(
-            trial
-                .goals
-                .iter()
-                .map(|g| Cross::new(g.goal.xy(), 6, goal_c.stroke_width(2))),
-        )?
-        .label("waypoints")
-        .legend(move |(x, y)| Cross::new((x, y), 5, goal_c.stroke_width(2)));
+    draw_goals(&mut chart, trial.goals.iter().map(|g| g.goal.xy()))?;
     chart
         .draw_series(LineSeries::new(
             trial.path_true.iter().copied(),
@@ -201,20 +230,13 @@ pub fn draw(
         ))?
         .label("true path")
         .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], BLACK.stroke_width(2)));
-    let odom_c = RGBColor(240, 140, 0);
-    chart
-        .draw_series(LineSeries::new(
-            trial.path_odom.iter().copied(),
-            odom_c.stroke_width(1),
-        ))?
-        .label("estimated path (odometry)")
-        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], odom_c));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_odometry(
+        &mut chart,
+        trial.path_odom.iter().copied(),
+        "estimated path (odometry)",
+        1,
+    )?;
+    draw_legend(&mut chart)?;
 
     if histogram && !all_waypoint_errors.is_empty() {
         let bin_cm = 0.5f64;
@@ -242,7 +264,7 @@ pub fn draw(
         hc.draw_series(counts.iter().enumerate().map(|(i, c)| {
             Rectangle::new(
                 [(i as f64 * bin_cm, 0), ((i + 1) as f64 * bin_cm, *c)],
-                goal_c.mix(0.7).filled(),
+                GOAL_C.mix(0.7).filled(),
             )
         }))?;
     }
@@ -308,31 +330,17 @@ pub fn draw_bag(path: &Path, r: &vinepilot_rosbag::summary::BagReport) -> DrawRe
         );
         draw_row(&mut chart, o, d, (x1 - x0).max(y1 - y0))?;
     }
-    let goal_c = RGBColor(220, 30, 30);
-    chart
-        .draw_series(r.goals.iter().map(|g| {
-            Cross::new(
-                (f64::from(g.x_m), f64::from(g.y_m)),
-                6,
-                goal_c.stroke_width(2),
-            )
-        }))?
-        .label("waypoints")
-        .legend(move |(x, y)| Cross::new((x, y), 5, goal_c.stroke_width(2)));
-    let odom_c = RGBColor(240, 140, 0);
-    chart
-        .draw_series(LineSeries::new(
-            r.path_m.iter().map(|p| (f64::from(p[0]), f64::from(p[1]))),
-            odom_c.stroke_width(2),
-        ))?
-        .label("recorded path (odometry)")
-        .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], odom_c));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_goals(
+        &mut chart,
+        r.goals.iter().map(|g| (f64::from(g.x_m), f64::from(g.y_m))),
+    )?;
+    draw_odometry(
+        &mut chart,
+        r.path_m.iter().map(|p| (f64::from(p[0]), f64::from(p[1]))),
+        "recorded path (odometry)",
+        2,
+    )?;
+    draw_legend(&mut chart)?;
     root.present()?;
     Ok(())
 }

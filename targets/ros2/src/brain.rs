@@ -167,13 +167,8 @@ impl Brain {
             self.message_us = t_us;
         }
         let now = Instant::from_micros(t_us);
-        if let Some(r) = self.rec.as_deref_mut() {
-            r.event(now, e);
-        }
-        let cmds = self.nav.step(now, e).to_vec();
-        if let Some(r) = self.rec.as_deref_mut() {
-            r.commands(&cmds);
-        }
+        let cmds =
+            vinepilot_sim::step_recorded(&mut self.nav, self.rec.as_deref_mut(), now, e).to_vec();
         for c in cmds {
             match c {
                 Command::GoTo(g) => {
@@ -407,12 +402,9 @@ impl Brain {
     /// One paired frame with its pose: detect, place, feed.
     fn frame(&mut self, ns: u64, colour: &Colour, depth: &Depth) {
         let t = self.us(ns);
-        let poses: Vec<PoseSample> = self.poses.iter().copied().collect();
-        let placed = match (
-            self.frames.camera(),
-            self.frames.mount(),
-            tf::pose_at(&poses, ns),
-        ) {
+        // The poses as one slice without a copy (the deque is made contiguous in place).
+        let odom = tf::pose_at(self.poses.make_contiguous(), ns);
+        let placed = match (self.frames.camera(), self.frames.mount(), odom) {
             (Some(cam), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
             (_, None, _) => {
                 self.counts

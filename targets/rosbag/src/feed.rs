@@ -67,13 +67,8 @@ pub(crate) struct Feed<'r> {
 impl Feed<'_> {
     pub(crate) fn feed(&mut self, t_us: u64, e: &Event<'_>) {
         let now = Instant::from_micros(t_us);
-        if let Some(r) = self.rec.as_deref_mut() {
-            r.event(now, e);
-        }
-        let cmds = self.nav.step(now, e).to_vec();
-        if let Some(r) = self.rec.as_deref_mut() {
-            r.commands(&cmds);
-        }
+        let cmds =
+            vinepilot_sim::step_recorded(&mut self.nav, self.rec.as_deref_mut(), now, e).to_vec();
         for c in cmds {
             match c {
                 Command::GoTo(g) => {

@@ -37,4 +37,6 @@ pub use rendered::MakeDetector;
 pub use rng::Rng;
 pub use score::describe;
 pub use score::{GoalRecord, Injected, Trial, VineResult};
-pub use trial::{EventSink, Press, STEP_MS, Tap, run_trial, run_trial_recorded, run_trial_tapped};
+pub use trial::{
+    EventSink, Press, STEP_MS, Tap, run_trial, run_trial_recorded, run_trial_tapped, step_recorded,
+};

@@ -59,6 +59,25 @@ pub trait Tap {
     fn frame(&mut self, t: Instant, image: Option<&Image>, trunks: &[TrunkPoint], nav: &Navigator);
 }
 
+/// Steps `nav` with `event` at `now`, handing the event to the recorder `rec` (if any) before
+/// and the navigator's answer after: how the trial, `vinepilot bag` and the ROS 2 node feed
+/// a navigator that is recorded.
+pub fn step_recorded<'n>(
+    nav: &'n mut Navigator,
+    mut rec: Option<&mut (dyn EventSink + '_)>,
+    now: Instant,
+    event: &Event<'_>,
+) -> &'n [Command] {
+    if let Some(r) = rec.as_deref_mut() {
+        r.event(now, event);
+    }
+    let cmds = nav.step(now, event);
+    if let Some(r) = rec {
+        r.commands(cmds);
+    }
+    cmds
+}
+
 /// The navigator as the trial drives it: every event is also handed to the recorder, if any.
 pub(super) struct Fed<'r> {
     pub(super) nav: Navigator,
@@ -69,13 +88,7 @@ pub(super) struct Fed<'r> {
 impl Fed<'_> {
     pub(super) fn step(&mut self, now: Instant, event: &Event<'_>) -> &[Command] {
         let Self { nav, rec, tap } = self;
-        if let Some(r) = rec.as_deref_mut() {
-            r.event(now, event);
-        }
-        let cmds = nav.step(now, event);
-        if let Some(r) = rec.as_deref_mut() {
-            r.commands(cmds);
-        }
+        let cmds = step_recorded(nav, rec.as_deref_mut(), now, event);
         if let Some(t) = tap.as_deref_mut()
             && !cmds.is_empty()
         {

@@ -22,7 +22,7 @@
 mod fed;
 mod steps;
 
-pub use fed::{EventSink, Press, Tap};
+pub use fed::{EventSink, Press, Tap, step_recorded};
 pub use steps::STEP_MS;
 
 use crate::detector::{Detector, Oracle};
