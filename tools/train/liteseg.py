@@ -1,8 +1,9 @@
 """The three-class segmenter: EfficientNet-Lite0's pretrained stem and first blocks, cut at
-stride 8 (or 16), and a light U-Net decoder to stride 4 or 2.
+stride 16 (or 8), and a light U-Net decoder to stride 4; the head scores s x s sub-cells of each
+stride-4 cell (`subpixel`, laid out by a pixel shuffle), so the output is at stride 4/s.
 
 Classes: 0 background, 1 trunk, 2 post. Output `classes` [1, 3, H/s, W/s], s = 2 or 4: the
-softmax probabilities. Input `image` [1, 3, H, W], RGB float32 in 0..1, H and W multiples of 16 (8 for
+softmax probabilities (written out element-wise: see `LiteSeg.forward`). Input `image` [1, 3, H, W], RGB float32 in 0..1, H and W multiples of 16 (8 for
 a stride-8 cut); the Lite input scaling, (x·255 − 127)/128, is inside the graph.
 
 The backbone's convolutions were trained with TensorFlow "same" padding; here each has a fixed
@@ -66,7 +67,7 @@ class LiteSeg(nn.Module):
     stride-8 map (cut 16 only) and the stride-4 map (24 channels), then 3×3 conv and a 1×1 to
     three classes."""
 
-    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4, fuse_convs=1):
+    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4, fuse_convs=1, subpixel=1):
         super().__init__()
         full = backbone.EfficientNetLite0()
         if pretrained:
@@ -92,7 +93,11 @@ class LiteSeg(nn.Module):
             self.fine = cbr(dec + 16, 16)
             self.head = nn.Conv2d(16, 3, 1)
         else:
-            self.head = nn.Conv2d(dec, 3, 1)
+            # subpixel s > 1: the 1x1 head gives each stride-4 cell's s x s sub-cells their own
+            # three scores, laid out by a pixel shuffle (ONNX DepthToSpace), so the output is at
+            # stride 4/s with borders learnt rather than interpolated.
+            self.head = nn.Conv2d(dec, 3 * subpixel * subpixel, 1)
+        self.subpixel = subpixel
         self.register_buffer("mean", backbone.MEAN.clone())
         self.register_buffer("std", backbone.STD.clone())
 
@@ -115,7 +120,13 @@ class LiteSeg(nn.Module):
         y = self.fuse(torch.cat([self.up8(y), feats[4]], 1))
         if self.out_stride == 2:
             y = self.fine(torch.cat([self.up4(y), self.skip2(feats[2])], 1))
-        return self.head(y)
+        y = self.head(y)
+        return F.pixel_shuffle(y, self.subpixel) if self.subpixel > 1 else y
 
     def forward(self, x):
-        return self.forward_logits(x).softmax(1)
+        # The softmax written out: tract runs an ONNX Softmax over the channel axis of an NCHW
+        # map far slower than these element-wise operators (measured at 192x144 with the
+        # output at stride 2: 10.3 ms against 1.5 ms; docs/performance.md).
+        y = self.forward_logits(x)
+        e = torch.exp(y - y.max(1, keepdim=True)[0])
+        return e / e.sum(1, keepdim=True)

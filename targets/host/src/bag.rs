@@ -15,7 +15,7 @@ use vinepilot_rosbag::summary::BagReport;
 /// The files `bag` writes into its output folder.
 pub const OUTPUTS: [&str; 4] = ["report.json", "map.svg", "vinepilot.mcap", "events.vplog"];
 
-/// The shipped trunk model at its default working resolution (256 px on the longer side).
+/// The shipped trunk model at its default working resolution (192 px on the longer side).
 pub fn shipped() -> Result<Pipeline<OnnxSegmenter>, BagError> {
     OnnxSegmenter::shipped()
         .map(Pipeline)
@@ -27,7 +27,7 @@ fn work(e: impl std::fmt::Display) -> BagError {
 }
 
 /// Runs the navigator on `bag` with `o` and writes the outputs into `out` (which exists),
-/// the trunk model at `working_px` on the longer side (default: its 256). Returns a line for
+/// the trunk model at `working_px` on the longer side (default: its 192). Returns a line for
 /// the user.
 pub fn run_bag(
     bag: &Path,

@@ -33,13 +33,13 @@ pub struct RunSpec<'a> {
     pub progress: bool,
 }
 
-/// The `render` detector's trunk detector: the shipped ONNX segmenter, run at the rendered
-/// image's own size, through perception's pipeline (instances, split by depth, depth,
-/// deprojection).
-pub fn shipped_detector(camera: &Intrinsics) -> Result<Box<dyn TrunkDetector>, String> {
-    let mut segmenter = OnnxSegmenter::shipped()?;
-    segmenter.max_side = camera.width().max(camera.height());
-    Ok(Box::new(Pipeline(segmenter)))
+/// The `render` detector's trunk detector: the shipped ONNX segmenter at its working
+/// resolution (the rendered image scaled down to at most
+/// [`vinepilot_perception::onnx::WORKING_MAX_SIDE_PX`] on the long side, as `detect`, `bag` and
+/// `node` run it), through perception's pipeline (instances, split by depth, depth,
+/// deprojection). The camera only has to exist: its frames come scaled.
+pub fn shipped_detector(_camera: &Intrinsics) -> Result<Box<dyn TrunkDetector>, String> {
+    Ok(Box::new(Pipeline(OnnxSegmenter::shipped()?)))
 }
 
 /// [`shipped_detector`] as the simulator takes it.

@@ -1,8 +1,9 @@
 //! Trellis posts are not trunks (issue 15): a rendered frame of a row of posts of every kind
 //! (wood, concrete, steel; the varied style), with no vine in it, seen from the aisle at the
 //! distances the navigator works at, must give no trunk observation to the shipped model, and
-//! its post class must find them. Ignored while the shipped model is one-class (it has no post
-//! class and fires on posts).
+//! its post class must find them. Ignored: the shipped three-class model still takes some wood
+//! posts for trunks here (issue 15 is open; the model card gives the count). Run it with
+//! `cargo test --release -p vinepilot --test posts -- --ignored`.
 use vinepilot::perception::{self as perception, Rgb, onnx::OnnxSegmenter};
 use vinepilot::sim::render::{DepthModel, Look, Renderer, Style, scaled};
 use vinepilot::sim::robot::RobotModel;
@@ -25,11 +26,8 @@ fn posts() -> Vec<Thing> {
         .collect()
 }
 
-// Ignored: the shipped model has no post class yet, and fires on posts (issue 15 is open;
-// `tools/train/train3.py` trains the three-class model, not yet good enough to ship). Run it
-// against the shipped model with `cargo test --release --test posts -- --ignored`.
 #[test]
-#[ignore = "issue 15: the shipped model has no post class yet"]
+#[ignore = "issue 15: the shipped model still takes posts for trunks in this all-post row"]
 fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
     let model = RobotModel::of(RobotKind::Aliengo);
     let cam = scaled(&model.camera, 256);
@@ -74,7 +72,11 @@ fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
                 found.trunks.is_empty(),
                 "seed {seed}, pose ({x}, 1.1, {yaw}): {} trunk points on posts: {:?}",
                 found.trunks.len(),
-                found.trunks.iter().map(|t| (t.u, t.v)).collect::<Vec<_>>()
+                found
+                    .trunks
+                    .iter()
+                    .map(|t| (t.u, t.v, t.depth_m))
+                    .collect::<Vec<_>>()
             );
             let (trunks, _) = perception::find_trunks(&mut seg, &rgb, &depth, &cam, &cfg).unwrap();
             assert!(trunks.is_empty());

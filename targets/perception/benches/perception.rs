@@ -1,5 +1,5 @@
 //! One 640x480 RGB + depth frame to trunk points on one thread: the shipped trunk model (tract,
-//! working resolution 256x192), instances, per-instance robust depth, deprojection. Recorded in
+//! working resolution 192x144), instances, per-instance robust depth, deprojection. Recorded in
 //! `docs/performance.md`.
 #![allow(missing_docs)]
 

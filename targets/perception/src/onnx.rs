@@ -2,10 +2,9 @@
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
 //! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 16) and gives [1, C, H/s, W/s]:
-//! with C = 3 the probabilities of background, trunk and post (the models of
-//! `tools/train/train3.py`), with C = 1 the trunk probability alone (the shipped model); s = 2
-//! or 4. C and s are read from the model at
-//! load. [`OnnxSegmenter`] keeps one optimised plan per input
+//! with C = 3 the probabilities of background, trunk and post (the shipped model, stride 2),
+//! with C = 1 the trunk probability alone (the models before issue 15); s = 2 or 4. C and s are
+//! read from the model at load. [`OnnxSegmenter`] keeps one optimised plan per input
 //! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
 //! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
 //! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
@@ -17,11 +16,11 @@ use tract_onnx::prelude::*;
 /// The shipped model (ONNX, opset 17), embedded.
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/trunk-seg.onnx");
 
-/// The default working resolution's long side, pixels: a 640×480 frame runs at 256×192, the
-/// shipped model's (`docs/performance.md`). The three-class models of `tools/train/train3.py`
-/// are trained for 192, which `OnnxSegmenter::max_side` sets (the bench's
-/// `VINEPILOT_BENCH_SIDE`); the command line runs every model at this default.
-pub const WORKING_MAX_SIDE_PX: u32 = 256;
+/// The default working resolution's long side, pixels: a 640×480 frame runs at 192×144, the
+/// scale the shipped model is trained at (`tools/train/train.py` renders its scenes 192 px
+/// wide) and the one that fits the 15 ms frame (`docs/performance.md`). `--working-px` (and
+/// the bench's `VINEPILOT_BENCH_SIDE`) sets `OnnxSegmenter::max_side` for another model.
+pub const WORKING_MAX_SIDE_PX: u32 = 192;
 
 type Plan = std::sync::Arc<TypedRunnableModel>;
 

@@ -1,5 +1,5 @@
-//! The shipped trunk model under tract: its output (every channel: one for the shipped
-//! one-class model, three for a three-class one) equals the training framework's on the saved
+//! The shipped trunk model under tract: its output (every channel: three for the shipped
+//! three-class model, one for a one-class one) equals the training framework's on the saved
 //! input within 1e-4.
 use vinepilot_perception::onnx::OnnxSegmenter;
 

@@ -30,8 +30,13 @@ pub struct SceneOptions {
     /// Share of scenes that are a summer row (dense canopy, canes, varied posts), 0–1
     /// (field scenes only).
     pub summer_share: f64,
+    /// Share of scenes whose row has lost most of its vines (60–100 % missing), 0–1: rows of
+    /// posts with few or no trunks, which teach a model that a post standing alone is not a
+    /// trunk. At 0 (the default) no draw is made for it, so the sets of earlier versions are
+    /// unchanged.
+    pub sparse_share: f64,
     /// Field scenes (summer rows, soils and grasses, hard light) or the lab scenes of earlier
-    /// versions (exactly the images the shipped one-class model trained on).
+    /// versions (exactly the images the one-class models before issue 15 trained on).
     pub kind: SceneKind,
 }
 
@@ -51,6 +56,7 @@ impl Default for SceneOptions {
             width_px: 256,
             fog_share: 0.25,
             summer_share: 0.5,
+            sparse_share: 0.0,
             kind: SceneKind::Field,
         }
     }
@@ -65,7 +71,11 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
         spacing_m: u(&mut rng, 0.7, 1.3),
         row_spacing_m: u(&mut rng, 2.0, 3.0),
         jitter_m: u(&mut rng, 0.0, 0.08),
-        missing: u(&mut rng, 0.0, 0.15),
+        missing: if opt.sparse_share > 0.0 && rng.unit() < opt.sparse_share {
+            u(&mut rng, 0.6, 1.0)
+        } else {
+            u(&mut rng, 0.0, 0.15)
+        },
         posts_every: match opt.kind {
             SceneKind::Lab => [0, 3, 4, 5, 6][(rng.unit() * 5.0) as usize % 5],
             SceneKind::Field => [0, 2, 3, 4, 5, 6][(rng.unit() * 6.0) as usize % 6],
@@ -287,6 +297,30 @@ mod tests {
         assert!(post_px > 200, "{post_px} post pixels in 16 field scenes");
         // Field scenes add their draws after the lab scene's, so the two differ.
         assert_ne!(scene(2, 0, &field).rgb, scene(2, 0, &lab).rgb);
+    }
+
+    #[test]
+    fn sparse_rows_keep_their_posts_and_lose_most_trunks() {
+        let field = SceneOptions::default();
+        let sparse = SceneOptions {
+            sparse_share: 1.0,
+            ..field
+        };
+        let count = |opt: &SceneOptions, post: bool| -> usize {
+            (0..16)
+                .map(|i| {
+                    let s = scene(2, i, opt);
+                    let m = if post { s.post_mask } else { s.mask };
+                    m.iter().filter(|&&m| m == 255).count()
+                })
+                .sum()
+        };
+        let (trunks, sparse_trunks) = (count(&field, false), count(&sparse, false));
+        assert!(
+            sparse_trunks * 2 < trunks,
+            "trunk pixels: {sparse_trunks} sparse, {trunks} full"
+        );
+        assert!(count(&sparse, true) > 200, "sparse rows keep their posts");
     }
 
     /// FNV-1a over a scene's RGB and trunk mask (a checksum stable across Rust versions).

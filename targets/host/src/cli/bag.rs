@@ -90,7 +90,7 @@ pub struct BagArgs {
     #[arg(long, default_value_t = 4.5, value_parser = range)]
     trunk_range_m: f64,
     /// The trunk model's working resolution: pixels on the frame's longer side, a multiple of
-    /// 16 from 64 to 1024 (default 256, the shipped model's).
+    /// 16 from 64 to 1024 (default 192, the shipped model's).
     #[arg(long, value_parser = working_px)]
     working_px: Option<u32>,
     /// The navigator's method.

@@ -31,7 +31,7 @@ pub struct DetectArgs {
     #[arg(long, conflicts_with = "yolo")]
     model: Option<PathBuf>,
     /// The ONNX trunk model's working resolution: pixels on the frame's longer side, a
-    /// multiple of 16 from 64 to 1024 (default 256, the shipped model's; the frame is resized
+    /// multiple of 16 from 64 to 1024 (default 192, the shipped model's; the frame is resized
     /// to it and the scores scaled back).
     #[arg(long, value_parser = working_px, conflicts_with_all = ["colour", "yolo"])]
     working_px: Option<u32>,

@@ -92,7 +92,7 @@ pub fn runtime(m: impl Into<String>) -> CliError {
 }
 
 /// The shipped trunk model, or the one at `path` (a path that does not load is bad input), run
-/// at `working_px` pixels on the frame's longer side (default: the shipped model's 256).
+/// at `working_px` pixels on the frame's longer side (default: the shipped model's 192).
 pub fn load_model(
     path: Option<&std::path::Path>,
     working_px: Option<u32>,

@@ -114,10 +114,10 @@ mod tests {
 
     #[test]
     fn the_working_resolution_option_reaches_the_model() {
-        let m = error::load_model(None, Some(192)).unwrap();
-        assert_eq!(m.working_size(640, 480), (192, 144));
+        let m = error::load_model(None, Some(256)).unwrap();
+        assert_eq!(m.working_size(640, 480), (256, 192));
         let d = error::load_model(None, None).unwrap();
-        assert_eq!(d.working_size(640, 480), (256, 192));
+        assert_eq!(d.working_size(640, 480), (192, 144));
     }
 
     #[test]

@@ -39,6 +39,10 @@ pub struct RenderScenesArgs {
     /// Default 0.5; only with --kind field.
     #[arg(long, value_parser = share)]
     summer_share: Option<f64>,
+    /// Share of scenes whose row has lost most of its vines (60–100 % missing), 0–1: rows of
+    /// posts with few or no trunks. Default 0 (the sets of earlier versions, unchanged).
+    #[arg(long, default_value_t = 0.0, value_parser = share)]
+    sparse_share: f64,
     /// `field`: summer rows, soils and grasses, hard light (the three-class trainer's scenes);
     /// `lab`: the scenes of earlier versions, exactly (the shipped one-class model's).
     #[arg(long, value_enum, default_value_t = Kind::Field)]
@@ -69,6 +73,7 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
         width_px: a.width,
         fog_share: a.fog_share,
         summer_share: a.summer_share.unwrap_or(0.5),
+        sparse_share: a.sparse_share,
         kind: match a.kind {
             Kind::Field => vinepilot_sim::scenes::SceneKind::Field,
             Kind::Lab => vinepilot_sim::scenes::SceneKind::Lab,

@@ -85,7 +85,7 @@ pub struct NodeArgs {
     #[arg(long, value_enum, default_value_t = Method::Robust)]
     method: Method,
     /// The trunk model's working resolution: pixels on the frame's longer side, a multiple of
-    /// 16 from 64 to 1024 (default 256).
+    /// 16 from 64 to 1024 (default 192, the shipped model's).
     #[arg(long, value_parser = working_px)]
     working_px: Option<u32>,
     /// Record every event the navigator is fed (`.vplog`, for `vinepilot replay` and the

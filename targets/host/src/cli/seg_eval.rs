@@ -20,7 +20,7 @@ pub struct SegEvalArgs {
     #[arg(long)]
     model: Option<PathBuf>,
     /// The ONNX trunk model's working resolution: pixels on the frame's longer side, a
-    /// multiple of 16 from 64 to 1024 (default 256, the shipped model's; the frame is resized
+    /// multiple of 16 from 64 to 1024 (default 192, the shipped model's; the frame is resized
     /// to it and the scores scaled back).
     #[arg(long, value_parser = working_px)]
     working_px: Option<u32>,
