@@ -64,10 +64,11 @@ def cbr(cin, cout, k=3):
 class LiteSeg(nn.Module):
     """Pretrained encoder to stride `cut` (8: blocks 0–4, 40 channels; 16: blocks 0–7, 80
     channels); decoder: the deepest map reduced to `dec` channels, upsampled and joined with the
-    stride-8 map (cut 16 only) and the stride-4 map (24 channels), then 3×3 conv and a 1×1 to
-    three classes."""
+    stride-8 map (cut 16 only) and the stride-4 map (24 channels), then `fuse_convs` 3×3
+    convolutions and a 1×1 head: three classes for each of the `subpixel`² sub-cells of a
+    stride-4 cell."""
 
-    def __init__(self, cut=8, dec=32, pretrained=True, out_stride=4, fuse_convs=1, subpixel=1):
+    def __init__(self, cut=8, dec=32, pretrained=True, fuse_convs=1, subpixel=1):
         super().__init__()
         full = backbone.EfficientNetLite0()
         if pretrained:
@@ -84,19 +85,10 @@ class LiteSeg(nn.Module):
             self.up16 = Up2(dec)
             self.mid = cbr(dec + 40, dec)
         self.fuse = nn.Sequential(cbr(dec + 24, dec), *[cbr(dec, dec) for _ in range(fuse_convs - 1)])
-        self.out_stride = out_stride
-        if out_stride == 2:
-            # The stem's stride-2 map (32 channels) sharpens the borders of thin trunks and
-            # posts: reduced to 16, joined with the upsampled decoder, one 3x3 conv.
-            self.up4 = Up2(dec)
-            self.skip2 = cbr(32, 16, 1)
-            self.fine = cbr(dec + 16, 16)
-            self.head = nn.Conv2d(16, 3, 1)
-        else:
-            # subpixel s > 1: the 1x1 head gives each stride-4 cell's s x s sub-cells their own
-            # three scores, laid out by a pixel shuffle (ONNX DepthToSpace), so the output is at
-            # stride 4/s with borders learnt rather than interpolated.
-            self.head = nn.Conv2d(dec, 3 * subpixel * subpixel, 1)
+        # subpixel s > 1: the 1x1 head gives each stride-4 cell's s x s sub-cells their own
+        # three scores, laid out by a pixel shuffle (ONNX DepthToSpace), so the output is at
+        # stride 4/s with borders learnt rather than interpolated.
+        self.head = nn.Conv2d(dec, 3 * subpixel * subpixel, 1)
         self.subpixel = subpixel
         self.register_buffer("mean", backbone.MEAN.clone())
         self.register_buffer("std", backbone.STD.clone())
@@ -107,7 +99,7 @@ class LiteSeg(nn.Module):
     def forward_logits(self, x):
         x = (x - self.mean) / self.std
         x = F.relu6(self.stem(x))
-        feats = {2: x}
+        feats = {}
         for i, b in enumerate(self.blocks):
             x = b(x)
             if i == 2:
@@ -118,8 +110,6 @@ class LiteSeg(nn.Module):
         if self.cut == 16:
             y = self.mid(torch.cat([self.up16(y), feats[8]], 1))
         y = self.fuse(torch.cat([self.up8(y), feats[4]], 1))
-        if self.out_stride == 2:
-            y = self.fine(torch.cat([self.up4(y), self.skip2(feats[2])], 1))
         y = self.head(y)
         return F.pixel_shuffle(y, self.subpixel) if self.subpixel > 1 else y
 

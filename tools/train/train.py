@@ -69,7 +69,8 @@ def read_masks(stem, size=None):
 
 
 def load_real(root, split):
-    """The split's photographs at 128x128: images, masks [N, 2, H, W] (post channel 0), flags."""
+    """The split's photographs at 128x128: images [N, 3, H, W] and masks [N, 2, H, W] (trunk;
+    post, all 0: the photographs' posts are unlabelled)."""
     xs, ys = [], []
     for f in sorted(glob.glob(os.path.join(root, split, "*.jpg"))):
         if not os.path.exists(f[:-4] + "_mask.png"):
@@ -128,7 +129,9 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight):
     weighs `post_weight` as not-trunk: posts look like trunks, and the cost of taking one for a
     trunk is a false waypoint); BCE on the post probability for the images whose posts are
     labelled (rendered ones)."""
-    t = F.avg_pool2d(y, y.shape[-1] // prob.shape[-1])  # targets at the output's resolution
+    k = y.shape[-1] // prob.shape[-1]
+    assert y.shape[-1] == k * prob.shape[-1] and y.shape[-2] == k * prob.shape[-2], "output stride"
+    t = F.avg_pool2d(y, k)  # targets at the output's resolution
     pt, pp = prob[:, 1], prob[:, 2]
     tt, tp = t[:, 0], t[:, 1]
     w = torch.where(tt > 0.5, pos_weight, torch.where(tp > 0.25, post_weight, 1.0))
@@ -225,6 +228,12 @@ def main():
     a = ap.parse_args()
     if a.threads < 1 or a.epochs < 1:
         ap.error("--threads and --epochs must be at least 1")
+    if min(a.scene_count, a.select_count, a.heldout_count) < 1 or a.sparse_count < 0:
+        ap.error("--scene-count, --select-count and --heldout-count must be at least 1, --sparse-count at least 0")
+    if not 0.0 <= a.copy_paste <= 1.0:
+        ap.error(f"--copy-paste is a share of the images, 0..1 (got {a.copy_paste})")
+    if a.post_weight <= 0 or a.synthetic_per_real < 0:
+        ap.error("--post-weight must be above 0 and --synthetic-per-real at least 0")
     seed_everything(a.seed, a.threads)
     t0 = time.time()
     xtr, ytr = load_real(a.data, "train")

@@ -1,5 +1,5 @@
 //! `vinepilot bag` on a 60 s recording at 15 fps, 640×480, on one thread: the whole run (the
-//! index pass, then every frame read, decoded, through the shipped trunk model at its 256 px
+//! index pass, then every frame read, decoded, through the shipped trunk model at its 192 px
 //! working resolution, into the navigator). The recording is made once, in
 //! `target/bench-bag/`, as the RealSense ROS 2 wrapper records by default: raw `rgb8` colour,
 //! raw `16UC1` aligned depth, camera info with every frame, odometry at 30 Hz, the static

@@ -66,7 +66,7 @@ impl OnnxSegmenter {
         let (ni, no) = (model.inputs.len(), model.outputs.len());
         if ni != 1 || no != 1 {
             return Err(format!(
-                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 3 or 1, H/4, W/4]; it has {ni} inputs and {no} outputs"
+                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 3 or 1, H/2, W/2 or H/4, W/4]; it has {ni} inputs and {no} outputs"
             ));
         }
         let mut s = Self {
@@ -103,13 +103,14 @@ impl OnnxSegmenter {
     }
 
     /// The working resolution for a `w`×`h` frame: at most [`Self::max_side`] on the long
-    /// side, multiples of 16 (what a backbone cut at stride 16 needs), the aspect kept.
+    /// side (never scaled up), each side the nearest multiple of 16 (what a backbone cut at
+    /// stride 16 needs), so the aspect is kept within 8 px: 640×480 runs at 192×144 and a
+    /// 16:9 frame at 192×112.
     pub fn working_size(&self, w: u32, h: u32) -> (u32, u32) {
         let s = (self.max_side as f32 / w.max(h) as f32).min(1.0);
-        (
-            (((w as f32 * s) as u32) / 16 * 16).max(16),
-            (((h as f32 * s) as u32) / 16 * 16).max(16),
-        )
+        let side =
+            |n: u32| ((((n as f32 * s) + 8.0) as u32) / 16 * 16).clamp(16, self.max_side.max(16));
+        (side(w), side(h))
     }
 
     /// The network on `rgb` at the working resolution: the probabilities (channel planes) and

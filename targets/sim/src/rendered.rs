@@ -5,7 +5,7 @@
 //! them: the trunk detector the caller gives ([`crate::trial::MakeDetector`]; the `vinepilot` binary
 //! gives perception's shipped ONNX segmenter, then the core's instance extraction, robust depth
 //! inside each instance's mask and deprojection). Trunks farther than
-//! `trunk_range_m` are dropped: at 256 px the trunks further along the row merge into blobs
+//! `trunk_range_m` are dropped: at 192 px the trunks further along the row merge into blobs
 //! whose depth lands between the rows, and these would fill the trunk table. The camera-frame
 //! points are then mapped to `odom` with the robot's *estimated* pose, as the robot would do. Nothing
 //! of the truth reaches the navigator; the truth is only used afterwards, to say which object
@@ -27,7 +27,8 @@ use vinepilot_core::{Instant, Observation, Pose2};
 use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint};
 
 /// Makes the frame detector that the `render` detector runs on its images, one per trial, for
-/// a camera with these intrinsics (the rendered image's own size).
+/// a camera with these intrinsics (the rendered image's own size; the shipped detector scales
+/// the frames to its model's working resolution and needs no more of them).
 pub type MakeDetector<'a> = &'a (
         dyn Fn(
     &vinepilot_core::camera::Intrinsics,
@@ -77,7 +78,7 @@ pub struct Kept {
 /// The end of paper step 1, as the `render` detector and `vinepilot bag` both do it: the
 /// trunk points that a detector found in a frame taken at `t` (camera optical frame) become
 /// observations in `odom` through the camera's pose `cam_pose`. Points farther than
-/// `trunk_range_m` metres are dropped and counted (at 256 px the trunks further along the row
+/// `trunk_range_m` metres are dropped and counted (at 192 px the trunks further along the row
 /// merge into blobs whose depth lands between the rows).
 pub fn to_observations(
     trunks: &[TrunkPoint],

@@ -334,10 +334,10 @@ mod tests {
     }
 
     #[test]
-    fn lab_scenes_are_the_shipped_models_training_scenes_bit_for_bit() {
-        // Scenes 0–2 of seed 11, the shipped model's set. The checksums were taken after this
-        // session's renderer changes, whose lab scenes were checked equal to d19de03's (30
-        // scenes, RGB, mask and depth).
+    fn lab_scenes_are_the_one_class_models_training_scenes_bit_for_bit() {
+        // Scenes 0–2 of seed 11, the set of the one-class model shipped before issue 15. The
+        // checksums were taken after issue 15's renderer changes, whose lab scenes were checked
+        // equal to d19de03's (30 scenes, RGB, mask and depth).
         let lab = SceneOptions {
             kind: SceneKind::Lab,
             ..SceneOptions::default()

@@ -118,6 +118,12 @@ mod tests {
         assert_eq!(m.working_size(640, 480), (256, 192));
         let d = error::load_model(None, None).unwrap();
         assert_eq!(d.working_size(640, 480), (192, 144));
+        // 16:9 (a RealSense at 1280×720, the simulator's 256×144): 108 rows round to 112, not
+        // down to 96, which would squash the frame by 11 %.
+        assert_eq!(d.working_size(1280, 720), (192, 112));
+        assert_eq!(d.working_size(256, 144), (192, 112));
+        // Never scaled up: a 128×128 thumbnail runs at its own size.
+        assert_eq!(d.working_size(128, 128), (128, 128));
     }
 
     #[test]

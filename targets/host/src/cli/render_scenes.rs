@@ -43,8 +43,8 @@ pub struct RenderScenesArgs {
     /// posts with few or no trunks. Default 0 (the sets of earlier versions, unchanged).
     #[arg(long, default_value_t = 0.0, value_parser = share)]
     sparse_share: f64,
-    /// `field`: summer rows, soils and grasses, hard light (the three-class trainer's scenes);
-    /// `lab`: the scenes of earlier versions, exactly (the shipped one-class model's).
+    /// `field`: summer rows, soils and grasses, hard light (the shipped model's training scenes);
+    /// `lab`: the scenes of earlier versions, exactly (the one-class model's before issue 15).
     #[arg(long, value_enum, default_value_t = Kind::Field)]
     kind: Kind,
 }

@@ -121,8 +121,8 @@ pub struct Camera {
     /// camera's aspect. 64–1280.
     #[serde(deserialize_with = "render_width")]
     pub render_width_px: u32,
-    /// `render` detector: trunks found farther than this are dropped, metres. At 256 px a trunk
-    /// beyond about 4.5 m is 2–3 px wide, and the trunks further along the row merge into one
+    /// `render` detector: trunks found farther than this are dropped, metres. At the model's 192 px a
+    /// trunk beyond about 4.5 m is 2 px wide, and the trunks further along the row merge into one
     /// blob whose depth lands between them.
     #[serde(deserialize_with = "limits::trunk_range")]
     pub trunk_range_m: f64,
