@@ -61,7 +61,7 @@ fn bad_models_are_clear_errors() {
     image::RgbImage::from_fn(320, 240, |x, _| image::Rgb([(x % 200) as u8, 60, 40]))
         .save(&big)
         .unwrap();
-    for px in ["64", "192"] {
+    for px in ["64", "256"] {
         let o = Command::new(env!("CARGO_BIN_EXE_vinepilot"))
             .args([
                 "segment",

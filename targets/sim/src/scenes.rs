@@ -350,4 +350,22 @@ mod tests {
         0xda95_04b4_b624_539a,
         0x88d7_4191_babf_3c3c,
     ];
+
+    #[test]
+    fn field_scenes_are_pinned_and_a_zero_sparse_share_draws_nothing() {
+        // Scenes 0–2 of seed 11 at 192 px, the first of the shipped model's training set as
+        // the current renderer draws it. The same checksums came from the renderer before
+        // `sparse_share` existed (4874159): at 0 the option makes no draw.
+        let field = SceneOptions {
+            width_px: 192,
+            ..SceneOptions::default()
+        };
+        let got: Vec<u64> = (0..3).map(|i| fnv(&scene(11, i, &field))).collect();
+        assert_eq!(got, FIELD_GOLDEN, "{got:x?}");
+    }
+    const FIELD_GOLDEN: [u64; 3] = [
+        0xa6ba_4169_4f5f_bc38,
+        0x2498_31da_4a36_4f10,
+        0x2144_f6ed_543a_da74,
+    ];
 }
