@@ -299,21 +299,16 @@ fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
     let info = me.create_publisher::<CameraInfo>(&t, None).unwrap();
     let t = dds::topic(&me, topics::ODOM, "nav_msgs/Odometry", &q).unwrap();
     let odom = me.create_publisher(&t, None).unwrap();
+    let q10 = dds::reliable_qos(10);
     let t = dds::topic(
         &me,
         "/vinepilot/status",
         "diagnostic_msgs/DiagnosticArray",
-        &dds::reliable_qos(10),
+        &q10,
     )
     .unwrap();
     let status = me.create_subscription::<DiagnosticArray>(&t, None).unwrap();
-    let t = dds::topic(
-        &me,
-        "/goal_pose",
-        "geometry_msgs/PoseStamped",
-        &dds::reliable_qos(10),
-    )
-    .unwrap();
+    let t = dds::topic(&me, "/goal_pose", "geometry_msgs/PoseStamped", &q10).unwrap();
     let goals = me
         .create_subscription::<vinepilot_rosbag::msgs::PoseStamped>(&t, None)
         .unwrap();

@@ -323,6 +323,11 @@ mod tests {
         assert!(count(&sparse, true) > 200, "sparse rows keep their posts");
     }
 
+    /// The checksums of scenes 0–2 of seed 11 (the first of a training set) drawn with `opt`.
+    fn first_of_seed_11(opt: &SceneOptions) -> Vec<u64> {
+        (0..3).map(|i| fnv(&scene(11, i, opt))).collect()
+    }
+
     /// FNV-1a over a scene's RGB and trunk mask (a checksum stable across Rust versions).
     fn fnv(img: &Image) -> u64 {
         img.rgb
@@ -338,11 +343,10 @@ mod tests {
         // Scenes 0–2 of seed 11, the set of the one-class model shipped before issue 15. The
         // checksums were taken after issue 15's renderer changes, whose lab scenes were checked
         // equal to d19de03's (30 scenes, RGB, mask and depth).
-        let lab = SceneOptions {
+        let got = first_of_seed_11(&SceneOptions {
             kind: SceneKind::Lab,
             ..SceneOptions::default()
-        };
-        let got: Vec<u64> = (0..3).map(|i| fnv(&scene(11, i, &lab))).collect();
+        });
         assert_eq!(got, GOLDEN, "{got:x?}");
     }
     const GOLDEN: [u64; 3] = [
@@ -356,11 +360,10 @@ mod tests {
         // Scenes 0–2 of seed 11 at 192 px, the first of the shipped model's training set as
         // the current renderer draws it. The same checksums came from the renderer before
         // `sparse_share` existed (4874159): at 0 the option makes no draw.
-        let field = SceneOptions {
+        let got = first_of_seed_11(&SceneOptions {
             width_px: 192,
             ..SceneOptions::default()
-        };
-        let got: Vec<u64> = (0..3).map(|i| fnv(&scene(11, i, &field))).collect();
+        });
         assert_eq!(got, FIELD_GOLDEN, "{got:x?}");
     }
     const FIELD_GOLDEN: [u64; 3] = [
