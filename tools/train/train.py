@@ -14,7 +14,8 @@ stride 16 (`--cut 8`: blocks 0-4), with a light U-Net decoder to stride 4 whose 
 split and on vineyard scenes rendered by vinepilot (`vinepilot render-scenes --kind field`:
 summer canopies with gaps, cordons and canes, posts of wood, concrete and steel, grass and
 soils, hard light, fog; seed 11, and with `--sparse-count` seed 13's rows that lost most of
-their vines; made on first use with `cargo run`). The epoch kept is the one with the best mean of the trunk IoU on
+their vines; made on first use with `cargo run`, and drawn again when the renderer or the
+arguments change: `render_scenes`). The epoch kept is the one with the best mean of the trunk IoU on
 the real `valid` split and on a rendered selection set (seed 12), less half the selection
 set's share of post pixels called trunk. The rendered held-out set (seed 9001) and the real
 `test` split are only scored, never trained or selected on.
@@ -35,7 +36,7 @@ Writes:
   (little-endian: u32 H, u32 W, then H*W*3 input floats, then 3*(H/s)*(W/s) output floats);
 - `trunk-seg.metrics.json`: the figures for the model card.
 """
-import argparse, glob, json, os, random, struct, subprocess, time
+import argparse, glob, json, os, random, shutil, struct, subprocess, tempfile, time
 
 import numpy as np
 import torch
@@ -83,16 +84,46 @@ def load_real(root, split):
 
 
 def render_scenes(folder, count, seed, width, sparse_share=0.0):
-    """Renders a scene set with vinepilot (cargo) unless it is there already."""
-    if len(glob.glob(os.path.join(folder, "scene-*_post.png"))) >= count:
-        return
+    """Renders a scene set with vinepilot (cargo) unless the folder already holds it, drawn by
+    the current renderer with the same arguments. The cache is trusted only if its stamp
+    (`render-args.json`) names these arguments and a fresh render of scene 0 equals the cached
+    scene 0 byte for byte (scene N depends only on the seed, N and the options, never on the
+    count); otherwise the whole set is drawn again, and the reason is printed."""
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    # --force: the folder is this script's own cache.
-    cmd = ["cargo", "run", "--release", "--quiet", "-p", "vinepilot", "--", "render-scenes", "--out", folder,
-           "--count", str(count), "--seed", str(seed), "--width", str(width), "--kind", "field",
-           "--sparse-share", str(sparse_share), "--force"]
-    print("rendering:", " ".join(cmd), flush=True)
-    subprocess.run(cmd, cwd=root, check=True)
+    args = ["--count", str(count), "--seed", str(seed), "--width", str(width), "--kind", "field",
+            "--sparse-share", str(sparse_share)]
+
+    def render(out, extra):
+        # --force: the folder is this script's own cache.
+        cmd = ["cargo", "run", "--release", "--quiet", "-p", "vinepilot", "--", "render-scenes",
+               "--out", out] + extra + ["--force"]
+        print("rendering:", " ".join(cmd), flush=True)
+        subprocess.run(cmd, cwd=root, check=True)
+
+    stamp = os.path.join(folder, "render-args.json")
+    reason = None
+    if len(glob.glob(os.path.join(folder, "scene-*_post.png"))) < count:
+        reason = "fewer than %d scenes" % count
+    elif not os.path.exists(stamp) or json.load(open(stamp)) != args:
+        reason = "its stamp %s does not name these arguments" % stamp
+    else:
+        # A folder of its own: two runs may check the same cache at once.
+        probe = tempfile.mkdtemp(prefix="probe-", dir=os.path.dirname(folder))
+        render(probe, ["--count", "1"] + args[2:])
+        for suffix in (".jpg", "_mask.png", "_post.png", "_depth.png"):
+            name = "scene-00000" + suffix
+            if open(os.path.join(probe, name), "rb").read() != open(os.path.join(folder, name), "rb").read():
+                reason = "the current renderer draws %s differently" % name
+                break
+        shutil.rmtree(probe)
+    if reason is None:
+        return
+    print(f"scene cache {folder}: drawing it again ({reason})", flush=True)
+    if os.path.exists(stamp):
+        os.remove(stamp)
+    render(folder, args)
+    with open(stamp, "w") as f:
+        json.dump(args, f)
 
 
 def load_rendered(folder, count, rng, crops=2):

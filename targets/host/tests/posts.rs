@@ -38,7 +38,8 @@ fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
         noise_m: 0.005,
         hole_fraction: 0.05,
     };
-    let (mut frames, mut posts_seen) = (0, 0);
+    let (mut frames, mut posts_seen, mut points) = (0, 0, 0);
+    let mut bad = Vec::new();
     for seed in 1..=6u64 {
         let style = Style {
             varied_posts: true,
@@ -68,21 +69,32 @@ fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
             };
             let found = perception::find_objects(&mut seg, &rgb, &depth, &cam, &cfg).unwrap();
             frames += 1;
-            assert!(
-                found.trunks.is_empty(),
-                "seed {seed}, pose ({x}, 1.1, {yaw}): {} trunk points on posts: {:?}",
-                found.trunks.len(),
-                found
-                    .trunks
-                    .iter()
-                    .map(|t| (t.u, t.v, t.depth_m))
-                    .collect::<Vec<_>>()
-            );
             let (trunks, _) = perception::find_trunks(&mut seg, &rgb, &depth, &cam, &cfg).unwrap();
-            assert!(trunks.is_empty());
+            assert_eq!(
+                trunks.len(),
+                found.trunks.len(),
+                "find_trunks and find_objects agree"
+            );
+            if !found.trunks.is_empty() {
+                points += found.trunks.len();
+                bad.push(format!(
+                    "seed {seed}, pose ({x}, 1.1, {yaw}): {:?}",
+                    found
+                        .trunks
+                        .iter()
+                        .map(|t| (t.u, t.v, t.depth_m))
+                        .collect::<Vec<_>>()
+                ));
+            }
             posts_seen += usize::from(!found.posts.is_empty());
         }
     }
+    assert!(
+        bad.is_empty(),
+        "{} of {frames} frames give trunk points on posts ({points} points; (u, v, depth_m)):\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
     // The frames do show posts, and the post class sees them in most.
     assert!(
         posts_seen * 2 > frames,
