@@ -36,7 +36,7 @@ Writes:
   (little-endian: u32 H, u32 W, then H*W*3 input floats, then 3*(H/s)*(W/s) output floats);
 - `trunk-seg.metrics.json`: the figures for the model card.
 """
-import argparse, glob, json, os, random, shutil, struct, subprocess, tempfile, time
+import argparse, fcntl, glob, json, os, random, shutil, struct, subprocess, tempfile, time
 
 import numpy as np
 import torch
@@ -83,47 +83,80 @@ def load_real(root, split):
     return torch.tensor(np.stack(xs)), torch.tensor(np.stack(ys))
 
 
+PROBE_SCENES = 8  # the first scenes of a cached set drawn again to check it
+
+
+def same_bytes(a, b):
+    """True if both files exist and hold the same bytes."""
+    try:
+        with open(a, "rb") as fa, open(b, "rb") as fb:
+            return fa.read() == fb.read()
+    except OSError:
+        return False
+
+
 def render_scenes(folder, count, seed, width, sparse_share=0.0):
-    """Renders a scene set with vinepilot (cargo) unless the folder already holds it, drawn by
-    the current renderer with the same arguments. The cache is trusted only if its stamp
-    (`render-args.json`) names these arguments and a fresh render of scene 0 equals the cached
-    scene 0 byte for byte (scene N depends only on the seed, N and the options, never on the
-    count); otherwise the whole set is drawn again, and the reason is printed."""
+    """Renders a scene set with vinepilot (cargo) unless the folder already holds it as the
+    current renderer draws it. The cache is trusted only if its stamp (`render-args.json`)
+    names the same options and a fresh render of its first PROBE_SCENES scenes (into a
+    temporary folder) equals the cached ones byte for byte; scene N depends only on the seed,
+    N and the options, never on the count. A stale set is deleted and drawn again, a short
+    one completed; the reason is printed. `FOLDER.lock` keeps two runs from checking or
+    drawing one set at the same time (runs that need different counts of one set should
+    still use their own `--scenes`: the longer run completes the set while the other reads it).
+    So every run builds vinepilot (`cargo run --release`), even with a good cache."""
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    args = ["--count", str(count), "--seed", str(seed), "--width", str(width), "--kind", "field",
+    opts = ["--seed", str(seed), "--width", str(width), "--kind", "field",
             "--sparse-share", str(sparse_share)]
 
-    def render(out, extra):
+    def render(out, n):
         # --force: the folder is this script's own cache.
         cmd = ["cargo", "run", "--release", "--quiet", "-p", "vinepilot", "--", "render-scenes",
-               "--out", out] + extra + ["--force"]
+               "--out", out, "--count", str(n)] + opts + ["--force"]
         print("rendering:", " ".join(cmd), flush=True)
         subprocess.run(cmd, cwd=root, check=True)
 
-    stamp = os.path.join(folder, "render-args.json")
-    reason = None
-    if len(glob.glob(os.path.join(folder, "scene-*_post.png"))) < count:
-        reason = "fewer than %d scenes" % count
-    elif not os.path.exists(stamp) or json.load(open(stamp)) != args:
-        reason = "its stamp %s does not name these arguments" % stamp
-    else:
-        # A folder of its own: two runs may check the same cache at once.
-        probe = tempfile.mkdtemp(prefix="probe-", dir=os.path.dirname(folder))
-        render(probe, ["--count", "1"] + args[2:])
-        for suffix in (".jpg", "_mask.png", "_post.png", "_depth.png"):
-            name = "scene-00000" + suffix
-            if open(os.path.join(probe, name), "rb").read() != open(os.path.join(folder, name), "rb").read():
-                reason = "the current renderer draws %s differently" % name
-                break
-        shutil.rmtree(probe)
-    if reason is None:
-        return
-    print(f"scene cache {folder}: drawing it again ({reason})", flush=True)
-    if os.path.exists(stamp):
-        os.remove(stamp)
-    render(folder, args)
-    with open(stamp, "w") as f:
-        json.dump(args, f)
+    def stale():
+        """Why the cached set is not the current renderer's (None: it is, as far as it goes)."""
+        stamp = os.path.join(folder, "render-args.json")
+        try:
+            with open(stamp) as f:
+                named = json.load(f)
+        except FileNotFoundError:
+            return "no stamp " + stamp
+        except (OSError, ValueError):
+            return "an unreadable stamp " + stamp
+        if named != opts:
+            return "its stamp names other options: %s" % named
+        have = len(glob.glob(os.path.join(folder, "scene-*_post.png")))
+        if have == 0:
+            return "no scenes"
+        n = min(count, PROBE_SCENES, have)
+        with tempfile.TemporaryDirectory(prefix="probe-", dir=os.path.dirname(folder)) as probe:
+            render(probe, n)
+            for i in range(n):
+                for suffix in (".jpg", "_mask.png", "_post.png", "_depth.png"):
+                    name = f"scene-{i:05d}{suffix}"
+                    if not same_bytes(os.path.join(probe, name), os.path.join(folder, name)):
+                        return "the current renderer draws %s differently" % name
+        return None
+
+    os.makedirs(os.path.dirname(folder), exist_ok=True)
+    with open(folder.rstrip("/") + ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        reason = stale()
+        if reason is not None:
+            print(f"scene cache {folder}: drawing it again ({reason})", flush=True)
+            shutil.rmtree(folder, ignore_errors=True)  # no scene of another renderer is left
+        elif len(glob.glob(os.path.join(folder, "scene-*_post.png"))) < count:
+            print(f"scene cache {folder}: completing it to {count} scenes", flush=True)
+        else:
+            return
+        render(folder, count)
+        stamp = os.path.join(folder, "render-args.json")
+        with open(stamp + ".tmp", "w") as f:
+            json.dump(opts, f)
+        os.replace(stamp + ".tmp", stamp)
 
 
 def load_rendered(folder, count, rng, crops=2):

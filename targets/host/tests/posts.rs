@@ -73,7 +73,7 @@ fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
             assert_eq!(
                 trunks.len(),
                 found.trunks.len(),
-                "find_trunks and find_objects agree"
+                "seed {seed}, pose ({x}, 1.1, {yaw}): find_trunks and find_objects disagree"
             );
             if !found.trunks.is_empty() {
                 points += found.trunks.len();
