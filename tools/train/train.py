@@ -251,7 +251,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--data", required=True, help="real dataset folder with train/ valid/ test/")
     ap.add_argument("--out", required=True, help="output folder for the ONNX model and metrics")
-    ap.add_argument("--epochs", type=int, default=100)
+    ap.add_argument("--epochs", type=int, default=150)
     ap.add_argument("--strong-aug", action="store_true",
                     help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
     ap.add_argument("--seed", type=int, default=7)
