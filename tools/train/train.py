@@ -36,7 +36,7 @@ Writes:
   (little-endian: u32 H, u32 W, then H*W*3 input floats, then 3*(H/s)*(W/s) output floats);
 - `trunk-seg.metrics.json`: the figures for the model card.
 """
-import argparse, fcntl, glob, json, os, random, shutil, struct, subprocess, tempfile, time
+import argparse, fcntl, filecmp, glob, json, os, random, shutil, struct, subprocess, tempfile, time
 
 import numpy as np
 import torch
@@ -89,8 +89,7 @@ PROBE_SCENES = 8  # the first scenes of a cached set drawn again to check it
 def same_bytes(a, b):
     """True if both files exist and hold the same bytes."""
     try:
-        with open(a, "rb") as fa, open(b, "rb") as fb:
-            return fa.read() == fb.read()
+        return filecmp.cmp(a, b, shallow=False)
     except OSError:
         return False
 
@@ -116,9 +115,11 @@ def render_scenes(folder, count, seed, width, sparse_share=0.0):
         print("rendering:", " ".join(cmd), flush=True)
         subprocess.run(cmd, cwd=root, check=True)
 
-    def stale():
-        """Why the cached set is not the current renderer's (None: it is, as far as it goes)."""
-        stamp = os.path.join(folder, "render-args.json")
+    stamp = os.path.join(folder, "render-args.json")
+
+    def stale(have):
+        """Why the cached set (`have` scenes) is not the current renderer's (None: it is, as far
+        as it goes)."""
         try:
             with open(stamp) as f:
                 named = json.load(f)
@@ -128,13 +129,13 @@ def render_scenes(folder, count, seed, width, sparse_share=0.0):
             return "an unreadable stamp " + stamp
         if named != opts:
             return "its stamp names other options: %s" % named
-        have = len(glob.glob(os.path.join(folder, "scene-*_post.png")))
         if have == 0:
             return "no scenes"
         n = min(count, PROBE_SCENES, have)
         with tempfile.TemporaryDirectory(prefix="probe-", dir=os.path.dirname(folder)) as probe:
             render(probe, n)
             for i in range(n):
+                # The files of a scene, as `vinepilot_sim::scenes::file_names` names them.
                 for suffix in (".jpg", "_mask.png", "_post.png", "_depth.png"):
                     name = f"scene-{i:05d}{suffix}"
                     if not same_bytes(os.path.join(probe, name), os.path.join(folder, name)):
@@ -144,16 +145,16 @@ def render_scenes(folder, count, seed, width, sparse_share=0.0):
     os.makedirs(os.path.dirname(folder), exist_ok=True)
     with open(folder.rstrip("/") + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        reason = stale()
+        have = len(glob.glob(os.path.join(folder, "scene-*_post.png")))
+        reason = stale(have)
         if reason is not None:
             print(f"scene cache {folder}: drawing it again ({reason})", flush=True)
             shutil.rmtree(folder, ignore_errors=True)  # no scene of another renderer is left
-        elif len(glob.glob(os.path.join(folder, "scene-*_post.png"))) < count:
+        elif have < count:
             print(f"scene cache {folder}: completing it to {count} scenes", flush=True)
         else:
             return
         render(folder, count)
-        stamp = os.path.join(folder, "render-args.json")
         with open(stamp + ".tmp", "w") as f:
             json.dump(opts, f)
         os.replace(stamp + ".tmp", stamp)

@@ -7,7 +7,6 @@ use crate::report::{Report, Timing};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use vinepilot_core::Config;
-use vinepilot_core::camera::Intrinsics;
 use vinepilot_perception::{Pipeline, TrunkDetector, onnx::OnnxSegmenter};
 pub use vinepilot_sim::run::{config_for, trial_seed};
 use vinepilot_sim::scenario::Scenario;
@@ -37,8 +36,8 @@ pub struct RunSpec<'a> {
 /// resolution (the rendered image scaled down to at most
 /// [`vinepilot_perception::onnx::WORKING_MAX_SIDE_PX`] on the long side, as `detect`, `bag` and
 /// `node` run it), through perception's pipeline (instances, split by depth, depth,
-/// deprojection). The camera only has to exist: its frames come scaled.
-pub fn shipped_detector(_camera: &Intrinsics) -> Result<Box<dyn TrunkDetector>, String> {
+/// deprojection).
+pub fn shipped_detector() -> Result<Box<dyn TrunkDetector>, String> {
     Ok(Box::new(Pipeline(OnnxSegmenter::shipped()?)))
 }
 

@@ -26,15 +26,10 @@ use vinepilot_core::observation::CameraPose;
 use vinepilot_core::{Instant, Observation, Pose2};
 use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint};
 
-/// Makes the frame detector that the `render` detector runs on its images, one per trial, for
-/// a camera with these intrinsics (the rendered image's own size; the shipped detector scales
-/// the frames to its model's working resolution and needs no more of them).
-pub type MakeDetector<'a> = &'a (
-        dyn Fn(
-    &vinepilot_core::camera::Intrinsics,
-) -> Result<Box<dyn vinepilot_vision::TrunkDetector>, String>
-            + Sync
-    );
+/// Makes the frame detector that the `render` detector runs on its images, one per trial (each
+/// frame brings its camera's intrinsics to [`vinepilot_vision::TrunkDetector::detect`]).
+pub type MakeDetector<'a> =
+    &'a (dyn Fn() -> Result<Box<dyn vinepilot_vision::TrunkDetector>, String> + Sync);
 
 /// A detection is attributed to the nearest object within this distance, metres.
 const ATTRIBUTION_M: f64 = 0.3;
@@ -142,7 +137,7 @@ impl<'a> Rendered<'a> {
         make: MakeDetector<'_>,
     ) -> Result<Self, String> {
         let cam = rendered_camera(model, camera);
-        let detector = make(&cam)?;
+        let detector = make()?;
         Ok(Self {
             truth,
             camera,

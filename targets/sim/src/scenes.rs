@@ -306,21 +306,19 @@ mod tests {
             sparse_share: 1.0,
             ..field
         };
-        let count = |opt: &SceneOptions, post: bool| -> usize {
+        // Trunk and post pixels of scenes 0–15 drawn with `opt`, each scene drawn once.
+        let count = |opt: &SceneOptions| -> (usize, usize) {
+            let on = |m: &[u8]| m.iter().filter(|&&m| m == 255).count();
             (0..16)
-                .map(|i| {
-                    let s = scene(2, i, opt);
-                    let m = if post { s.post_mask } else { s.mask };
-                    m.iter().filter(|&&m| m == 255).count()
-                })
-                .sum()
+                .map(|i| scene(2, i, opt))
+                .fold((0, 0), |(t, p), s| (t + on(&s.mask), p + on(&s.post_mask)))
         };
-        let (trunks, sparse_trunks) = (count(&field, false), count(&sparse, false));
+        let ((trunks, _), (sparse_trunks, sparse_posts)) = (count(&field), count(&sparse));
         assert!(
             sparse_trunks * 2 < trunks,
             "trunk pixels: {sparse_trunks} sparse, {trunks} full"
         );
-        assert!(count(&sparse, true) > 200, "sparse rows keep their posts");
+        assert!(sparse_posts > 200, "sparse rows keep their posts");
     }
 
     /// The checksums of scenes 0–2 of seed 11 (the first of a training set) drawn with `opt`.

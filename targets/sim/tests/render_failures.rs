@@ -28,7 +28,7 @@ impl TrunkDetector for Broken {
     }
 }
 
-fn broken(_: &Intrinsics) -> Result<Box<dyn TrunkDetector>, String> {
+fn broken() -> Result<Box<dyn TrunkDetector>, String> {
     Ok(Box::new(Broken))
 }
 
