@@ -11,7 +11,8 @@
 //! the sky or beyond the range; fog adds holes with the optical depth. The ground-truth trunk
 //! mask (vines and balls) and post mask come out with it, for training data
 //! (`vinepilot render-scenes`). A [`Style`] grows a summer row (dense gapped canopy, cordons,
-//! canes, posts of wood, concrete and steel); [`Look`] sets hard light, glare and the ground's
+//! canes, posts of wood, concrete and steel) and gnarled trunks (stacks of bent, swelling
+//! cylinder pieces); [`Look`] sets hard light, glare and the ground's
 //! colours.
 //!
 //! Used by the `render` detector ([`super::rendered`]), which runs the real segmenter on these
@@ -116,8 +117,15 @@ pub fn scaled(cam: &Intrinsics, width: u32) -> Intrinsics {
 
 #[derive(Clone, Copy)]
 enum Shape {
-    /// Vertical cylinder from z = 0 to `h`, centre leaning by (`lx`, `ly`) per metre of height.
-    Cylinder { r: f64, h: f64, lx: f64, ly: f64 },
+    /// Vertical cylinder from z = `z0` to `h` (open ends), its axis through (x, y) at z = 0 and
+    /// leaning by (`lx`, `ly`) per metre of height. A gnarled trunk is a stack of them.
+    Cylinder {
+        r: f64,
+        z0: f64,
+        h: f64,
+        lx: f64,
+        ly: f64,
+    },
     /// Ellipsoid with radii along x, y, z at height `z`.
     Ellipsoid { rx: f64, ry: f64, rz: f64, z: f64 },
 }
@@ -180,7 +188,7 @@ fn noise(x: f64, y: f64, seed: u64) -> f64 {
 /// Ray (origin `o`, direction `d`) against `p`: the ray parameter and the unit normal of the hit.
 fn intersect(p: &Prim, o: [f64; 3], d: [f64; 3]) -> Option<(f64, [f64; 3])> {
     match p.shape {
-        Shape::Cylinder { r, h, lx, ly } => {
+        Shape::Cylinder { r, z0, h, lx, ly } => {
             // In coordinates sheared by the lean, the cylinder is vertical.
             let (ox, oy) = (o[0] - p.x - lx * o[2], o[1] - p.y - ly * o[2]);
             let (dx, dy) = (d[0] - lx * d[2], d[1] - ly * d[2]);
@@ -193,7 +201,7 @@ fn intersect(p: &Prim, o: [f64; 3], d: [f64; 3]) -> Option<(f64, [f64; 3])> {
             }
             let t = (-b - disc.sqrt()) / (2.0 * a);
             let z = o[2] + t * d[2];
-            (t > 0.0 && (0.0..=h).contains(&z))
+            (t > 0.0 && (z0..=h).contains(&z))
                 .then(|| (t, [(ox + t * dx) / r, (oy + t * dy) / r, 0.0]))
         }
         Shape::Ellipsoid { rx, ry, rz, z } => {

@@ -193,6 +193,7 @@ fn field_look(look: Look, rng: &mut Rng, heading: f64, opt: &SceneOptions) -> (L
             leaf_gaps: u(rng, 0.15, 0.45),
             canes: true,
             varied_posts: true,
+            ..Style::default()
         }
     } else {
         Style {
@@ -200,6 +201,11 @@ fn field_look(look: Look, rng: &mut Rng, heading: f64, opt: &SceneOptions) -> (L
             varied_posts: rng.unit() < 0.5,
             ..Style::default()
         }
+    };
+    // Field trunks are gnarled, from a young vine's nearly straight stem to an old one's.
+    let style = Style {
+        gnarl: u(rng, 0.2, 1.0),
+        ..style
     };
     (look, style)
 }
@@ -356,8 +362,9 @@ mod tests {
     #[test]
     fn field_scenes_are_pinned_and_a_zero_sparse_share_draws_nothing() {
         // Scenes 0–2 of seed 11 at 192 px, the first of the shipped model's training set as
-        // the current renderer draws it. The same checksums came from the renderer before
-        // `sparse_share` existed (4874159): at 0 the option makes no draw.
+        // the current renderer draws it (with gnarled trunks). With the gnarl draw left out,
+        // the renderer of this change gave the checksums of the one before it, which came from
+        // the renderer before `sparse_share` existed (4874159): at 0 that option makes no draw.
         let got = first_of_seed_11(&SceneOptions {
             width_px: 192,
             ..SceneOptions::default()
@@ -365,8 +372,8 @@ mod tests {
         assert_eq!(got, FIELD_GOLDEN, "{got:x?}");
     }
     const FIELD_GOLDEN: [u64; 3] = [
-        0xa6ba_4169_4f5f_bc38,
-        0x2498_31da_4a36_4f10,
-        0x2144_f6ed_543a_da74,
+        0xb257_86b9_44a8_a049,
+        0x57f8_e6cb_b7a7_a5f8,
+        0x2fef_53ab_e6b5_e671,
     ];
 }

@@ -205,14 +205,21 @@ pub(super) fn is_gap(p: &Prim, q: [f64; 3]) -> bool {
 /// The pixel box of `p` on the screen (clipped), from its 3-D bounding box's corners.
 fn screen_box(f: &Frame, p: &Prim, w: usize, h: usize) -> Option<(usize, usize, usize, usize)> {
     let (x0, x1, y0, y1, z0, z1) = match p.shape {
-        Shape::Cylinder { r, h: ht, lx, ly } => {
-            let (ex, ey) = (lx * ht, ly * ht);
+        Shape::Cylinder {
+            r,
+            z0,
+            h: ht,
+            lx,
+            ly,
+        } => {
+            // The axis at the bottom and at the top of the piece.
+            let (bx, by, tx, ty) = (lx * z0, ly * z0, lx * ht, ly * ht);
             (
-                p.x - r + ex.min(0.0),
-                p.x + r + ex.max(0.0),
-                p.y - r + ey.min(0.0),
-                p.y + r + ey.max(0.0),
-                0.0,
+                p.x - r + bx.min(tx),
+                p.x + r + bx.max(tx),
+                p.y - r + by.min(ty),
+                p.y + r + by.max(ty),
+                z0,
                 ht,
             )
         }

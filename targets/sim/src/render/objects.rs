@@ -6,8 +6,9 @@
 //!
 //! A [`Style`] sets how a vineyard is grown: the sparse canopy of the lab scenes (the default,
 //! which draws exactly the objects of earlier versions), or a summer row with dense, gapped
-//! leaf clumps in front of, around and above the trunks, cordons and canes, and posts of
-//! wood, concrete or steel in several widths.
+//! leaf clumps in front of, around and above the trunks, cordons and canes, posts of wood,
+//! concrete or steel in several widths, and gnarled trunks (bent, swelling pieces) beside
+//! posts that stay straight.
 
 use super::{Class, Prim, Shape, Strand, hash};
 use crate::scenario::ObjectKind;
@@ -25,6 +26,11 @@ pub struct Style {
     pub canes: bool,
     /// Posts of wood, concrete or steel, 36–130 mm wide, instead of the two lab kinds.
     pub varied_posts: bool,
+    /// How gnarled the trunks are, 0–1: 0 = one straight leaning cylinder (the lab scenes);
+    /// 1 = four pieces whose joints bend off the straight axis by up to ±50 mm along and
+    /// across the row and whose radii vary by ±25 % (a flared foot, a thick head). Trellis
+    /// posts stay straight: in the field, that is much of what tells them from trunks.
+    pub gnarl: f64,
 }
 
 impl Default for Style {
@@ -34,6 +40,7 @@ impl Default for Style {
             leaf_gaps: 0.0,
             canes: false,
             varied_posts: false,
+            gnarl: 0.0,
         }
     }
 }
@@ -54,11 +61,12 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                 let (lx, ly) = (la * ct - lb * st, la * st + lb * ct);
                 let height = 1.05 + 0.15 * h(5);
                 let bark = [0.32 * tone, 0.24 * tone, 0.17 * tone];
-                out.push(Prim {
+                let trunk = Prim {
                     x: t.x,
                     y: t.y,
                     shape: Shape::Cylinder {
                         r,
+                        z0: 0.0,
                         h: height,
                         lx,
                         ly,
@@ -68,7 +76,12 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                     class: Class::Trunk,
                     gaps: 0.0,
                     seed: s,
-                });
+                };
+                if style.gnarl > 0.0 {
+                    gnarled(&mut out, &trunk, (ct, st), style.gnarl.min(1.0), i, seed);
+                } else {
+                    out.push(trunk);
+                }
                 let (rx, ry) = (0.45 + 0.15 * h(6), 0.28 + 0.1 * h(7));
                 out.push(Prim {
                     x: t.x + 0.1 * (h(8) - 0.5),
@@ -158,6 +171,7 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
         y: t.y,
         shape: Shape::Cylinder {
             r,
+            z0: 0.0,
             h: 1.9,
             lx: 0.0,
             ly: 0.0,
@@ -167,6 +181,72 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
         class: Class::Post,
         gaps: 0.0,
         seed: s,
+    }
+}
+
+/// Pieces of a trunk whose joints bend off `straight`'s axis and whose radii vary (each joint
+/// overlapped by 15 mm, so no gap shows where a piece is narrower); its foot and top stay
+/// where the straight trunk's are, so the cordon and the canopy do not move.
+fn gnarled(
+    out: &mut Vec<Prim>,
+    straight: &Prim,
+    (ct, st): (f64, f64),
+    gnarl: f64,
+    i: usize,
+    seed: u64,
+) {
+    const PIECES: usize = 4;
+    let Shape::Cylinder { r, h, lx, ly, .. } = straight.shape else {
+        out.push(*straight);
+        return;
+    };
+    let g = |j: i64| hash(i as i64, 400 + j, seed);
+    // The joints: heights, and the axis' offsets from the straight one (m).
+    let mut nodes = [(0.0, 0.0, 0.0); PIECES + 1];
+    for (k, n) in nodes.iter_mut().enumerate() {
+        let kk = k as i64;
+        let inner = k > 0 && k < PIECES;
+        let z = if inner {
+            h * (k as f64 + 0.3 * (g(3 * kk) - 0.5)) / PIECES as f64
+        } else {
+            h * k as f64 / PIECES as f64
+        };
+        let (a, c) = if inner {
+            (
+                0.1 * gnarl * (g(3 * kk + 1) - 0.5),
+                0.1 * gnarl * (g(3 * kk + 2) - 0.5),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        *n = (z, a * ct - c * st, a * st + c * ct);
+    }
+    for k in 0..PIECES {
+        let ((za, ax, ay), (zb, bx, by)) = (nodes[k], nodes[k + 1]);
+        let mut scale = 1.0 + 0.5 * gnarl * (g(20 + k as i64) - 0.5);
+        if k == 0 {
+            scale *= 1.0 + 0.2 * gnarl;
+        } else if k == PIECES - 1 {
+            scale *= 1.0 + 0.15 * gnarl * g(30);
+        }
+        // This piece's lean, and its axis' crossing of z = 0 (how a cylinder is placed).
+        let (plx, ply) = (lx + (bx - ax) / (zb - za), ly + (by - ay) / (zb - za));
+        let (x0, y0) = (
+            straight.x + lx * za + ax - plx * za,
+            straight.y + ly * za + ay - ply * za,
+        );
+        out.push(Prim {
+            x: x0,
+            y: y0,
+            shape: Shape::Cylinder {
+                r: r * scale,
+                z0: if k == 0 { 0.0 } else { za - 0.015 },
+                h: zb,
+                lx: plx,
+                ly: ply,
+            },
+            ..*straight
+        });
     }
 }
 

@@ -13,8 +13,11 @@ fn in_shadow(prims: &[Prim], x: f64, y: f64, sun: [f64; 3]) -> bool {
     prims.iter().any(|p| {
         let o = [x, y, 0.0];
         match p.shape {
+            // A gnarled trunk's upper pieces: the sun's ray against the leaning piece itself.
+            Shape::Cylinder { z0, .. } if z0 > 0.0 => intersect(p, o, sun).is_some(),
             Shape::Cylinder { r, h, .. } => {
-                // The shadow ray's horizontal path against the trunk's circle.
+                // The shadow ray's horizontal path against the trunk's circle (the lean
+                // ignored, as the lab scenes have always been drawn).
                 let (dx, dy) = (sun[0], sun[1]);
                 let a = dx * dx + dy * dy;
                 let s = ((p.x - x) * dx + (p.y - y) * dy) / a.max(1e-12);

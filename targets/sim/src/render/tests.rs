@@ -193,3 +193,97 @@ fn posts_have_their_own_mask_and_a_summer_canopy_has_gaps() {
     );
     assert!(gapped > solid, "gaps show more of it: {gapped} vs {solid}");
 }
+
+/// The trunk mask's (left edge, width) in px on each image row it covers, from the bottom up.
+fn trunk_rows(img: &Image) -> Vec<(usize, usize)> {
+    let w = img.width as usize;
+    img.mask
+        .chunks(w)
+        .rev()
+        .filter_map(|row| {
+            let left = row.iter().position(|&m| m == 255)?;
+            let right = row.iter().rposition(|&m| m == 255)?;
+            Some((left, right + 1 - left))
+        })
+        .collect()
+}
+
+/// Root-mean-square distance (px) of the trunk's centre line from its straight-line fit.
+fn bend_px(rows: &[(usize, usize)]) -> f64 {
+    let n = rows.len() as f64;
+    let c: Vec<f64> = rows
+        .iter()
+        .map(|&(l, w)| l as f64 + w as f64 / 2.0)
+        .collect();
+    let (mx, my) = ((n - 1.0) / 2.0, c.iter().sum::<f64>() / n);
+    let sxy: f64 = c
+        .iter()
+        .enumerate()
+        .map(|(i, y)| (i as f64 - mx) * (y - my))
+        .sum();
+    let sxx: f64 = (0..rows.len()).map(|i| (i as f64 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    let ss: f64 = c
+        .iter()
+        .enumerate()
+        .map(|(i, y)| (y - my - slope * (i as f64 - mx)).powi(2))
+        .sum();
+    (ss / n).sqrt()
+}
+
+#[test]
+fn gnarled_trunks_bend_and_swell_without_gaps() {
+    // 128×192, f = 160 px, 0.5 m up, looking at a trunk 1.5 m ahead: it spans rows ~32–149.
+    let cam = Intrinsics::new(160.0, 160.0, 64.0, 96.0, 128, 192).unwrap();
+    let mount = Transform::camera_mount([0.0, 0.0, 0.5], 0.0).unwrap();
+    let draw = |seed: u64, gnarl: f64| {
+        let style = Style {
+            gnarl,
+            ..Style::default()
+        };
+        Renderer::styled(&one_trunk(1.5), seed, &style).render(
+            &cam,
+            &mount,
+            crate::pose::SimPose::new(0.0, 0.0, 0.0),
+            &Look::default(),
+            &CLEAN,
+            &mut Rng::new(1),
+        )
+    };
+    let (mut straight_bend, mut gnarled_bend) = (0.0, 0.0);
+    let (mut straight_swell, mut gnarled_swell) = (0, 0);
+    for seed in 1..=8 {
+        let plain = draw(seed, 0.0);
+        let gnarled = draw(seed, 1.0);
+        let (a, b) = (trunk_rows(&plain), trunk_rows(&gnarled));
+        // The same foot and height: the pieces stack to the straight trunk's rows, with no
+        // row left empty where two pieces meet.
+        assert!(
+            (a.len() as i64 - b.len() as i64).abs() <= 3,
+            "seed {seed}: {} rows straight, {} gnarled",
+            a.len(),
+            b.len()
+        );
+        let span = gnarled
+            .mask
+            .chunks(128)
+            .filter(|r| r.contains(&255))
+            .count();
+        assert_eq!(span, b.len(), "seed {seed}: a gap row in the gnarled trunk");
+        straight_bend += bend_px(&a);
+        gnarled_bend += bend_px(&b);
+        let swell = |rows: &[(usize, usize)]| {
+            rows.iter().map(|r| r.1).max().unwrap() - rows.iter().map(|r| r.1).min().unwrap()
+        };
+        straight_swell += swell(&a);
+        gnarled_swell += swell(&b);
+    }
+    assert!(
+        gnarled_bend > 2.0 * straight_bend + 8.0,
+        "bend (px, 8 seeds): gnarled {gnarled_bend:.1}, straight {straight_bend:.1}"
+    );
+    assert!(
+        gnarled_swell > straight_swell + 16,
+        "width range (px, 8 seeds): gnarled {gnarled_swell}, straight {straight_swell}"
+    );
+}
