@@ -121,8 +121,7 @@ impl OnnxSegmenter {
             return Err("RGB buffer size does not match the image".into());
         }
         let (ww, wh) = self.working_size(w, h);
-        let chw = to_chw(rgb, ww, wh);
-        self.infer(&chw, ww, wh)
+        self.infer_owned(to_chw(rgb, ww, wh), ww, wh)
     }
 
     fn plan(&mut self, w: u32, h: u32) -> Result<&Plan, String> {
@@ -154,6 +153,17 @@ impl OnnxSegmenter {
         w: u32,
         h: u32,
     ) -> Result<(Vec<f32>, usize, usize), String> {
+        self.infer_owned(chw.to_vec(), w, h)
+    }
+
+    /// [`Self::infer`] on an image it may keep: the frame's path hands over its buffer rather
+    /// than copying it again.
+    fn infer_owned(
+        &mut self,
+        chw: Vec<f32>,
+        w: u32,
+        h: u32,
+    ) -> Result<(Vec<f32>, usize, usize), String> {
         if chw.len() != 3 * (w * h) as usize {
             return Err(format!(
                 "input has {} floats, expected 3*{w}*{h}",
@@ -161,7 +171,7 @@ impl OnnxSegmenter {
             ));
         }
         let input: Tensor =
-            tract_ndarray::Array4::from_shape_vec((1, 3, h as usize, w as usize), chw.to_vec())
+            tract_ndarray::Array4::from_shape_vec((1, 3, h as usize, w as usize), chw)
                 .map_err(|e| err("input shape", e))?
                 .into();
         let plan = self.plan(w, h)?;
