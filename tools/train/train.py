@@ -12,8 +12,8 @@ The network (`liteseg.py`) is EfficientNet-Lite0's ImageNet-pretrained stem and 
 stride 16 (`--cut 8`: blocks 0-4), with a light U-Net decoder to stride 4 whose head scores
 2x2 sub-cells of each cell (`--subpixel 2`: output at stride 2). It trains on the real `train`
 split and on vineyard scenes rendered by vinepilot (`vinepilot render-scenes --kind field`:
-summer canopies with gaps, cordons and canes, posts of wood, concrete and steel, grass and
-soils, hard light, fog; seed 11, and with `--sparse-count` seed 13's rows that lost most of
+summer canopies with gaps, cordons and canes, gnarled trunks beside straight posts of wood,
+concrete and steel, grass and soils, hard light, fog; seed 11, and with `--sparse-count` seed 13's rows that lost most of
 their vines; made on first use with `cargo run`, and drawn again when the renderer or the
 arguments change: `render_scenes`). The epoch kept is the one with the best mean of the trunk IoU on
 the real `valid` split and on a rendered selection set (seed 12), less half the selection
@@ -252,7 +252,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--data", required=True, help="real dataset folder with train/ valid/ test/")
     ap.add_argument("--out", required=True, help="output folder for the ONNX model and metrics")
-    ap.add_argument("--epochs", type=int, default=150)
+    ap.add_argument("--epochs", type=int, default=300)
     ap.add_argument("--strong-aug", action="store_true",
                     help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
     ap.add_argument("--seed", type=int, default=7)
