@@ -117,8 +117,9 @@ pub fn scaled(cam: &Intrinsics, width: u32) -> Intrinsics {
 
 #[derive(Clone, Copy)]
 enum Shape {
-    /// Vertical cylinder from z = `z0` to `h` (open ends), its axis through (x, y) at z = 0 and
-    /// leaning by (`lx`, `ly`) per metre of height. A gnarled trunk is a stack of them.
+    /// Vertical cylinder of radius `r` from z = `z0` to `h` (m; open ends), its axis through
+    /// (x, y) at z = 0 and leaning by (`lx`, `ly`) m per metre of height. A gnarled trunk is a
+    /// stack of them.
     Cylinder {
         r: f64,
         z0: f64,
@@ -241,6 +242,7 @@ pub struct Renderer {
 }
 
 mod draw;
+mod gnarl;
 mod objects;
 mod shade;
 #[cfg(test)]

@@ -9,7 +9,10 @@
 //! after it (so its objects differ from the lab scene of the same number): the soil's and
 //! grass's colours, soft or hard light (a sun low behind the row, deep shadows, glare), and on a
 //! share of the scenes a summer row ([`Style`]): a dense canopy with gaps, cordons and canes,
-//! posts of wood, concrete and steel of several widths. Everything comes from the scene's seed,
+//! posts of wood, concrete and steel of several widths; and on every field scene gnarled
+//! trunks (`Style::gnarl`, drawn from the scene's stream, so the renderer's seed and every
+//! object after it differ from the scene of the same number drawn before gnarling existed).
+//! Everything comes from the scene's seed,
 //! so a scene set is reproducible. Each scene has a trunk mask and a post mask.
 
 use super::render::{DepthModel, Image, Look, Renderer, Style, scaled};

@@ -28,8 +28,9 @@ pub struct Style {
     pub varied_posts: bool,
     /// How gnarled the trunks are, 0–1: 0 = one straight leaning cylinder (the lab scenes);
     /// 1 = four pieces whose joints bend off the straight axis by up to ±50 mm along and
-    /// across the row and whose radii vary by ±25 % (a flared foot, a thick head). Trellis
-    /// posts stay straight: in the field, that is much of what tells them from trunks.
+    /// across the row and whose radii vary by up to ±25 % a piece, the foot flared by 20 %
+    /// more and the head up to 15 % thicker (all scaled by the gnarl). Trellis posts stay
+    /// straight: in the field, that is much of what tells them from trunks.
     pub gnarl: f64,
 }
 
@@ -78,7 +79,14 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                     seed: s,
                 };
                 if style.gnarl > 0.0 {
-                    gnarled(&mut out, &trunk, (ct, st), style.gnarl.min(1.0), i, seed);
+                    super::gnarl::gnarled(
+                        &mut out,
+                        &trunk,
+                        (ct, st),
+                        style.gnarl.min(1.0),
+                        i,
+                        seed,
+                    );
                 } else {
                     out.push(trunk);
                 }
@@ -181,72 +189,6 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
         class: Class::Post,
         gaps: 0.0,
         seed: s,
-    }
-}
-
-/// Pieces of a trunk whose joints bend off `straight`'s axis and whose radii vary (each joint
-/// overlapped by 15 mm, so no gap shows where a piece is narrower); its foot and top stay
-/// where the straight trunk's are, so the cordon and the canopy do not move.
-fn gnarled(
-    out: &mut Vec<Prim>,
-    straight: &Prim,
-    (ct, st): (f64, f64),
-    gnarl: f64,
-    i: usize,
-    seed: u64,
-) {
-    const PIECES: usize = 4;
-    let Shape::Cylinder { r, h, lx, ly, .. } = straight.shape else {
-        out.push(*straight);
-        return;
-    };
-    let g = |j: i64| hash(i as i64, 400 + j, seed);
-    // The joints: heights, and the axis' offsets from the straight one (m).
-    let mut nodes = [(0.0, 0.0, 0.0); PIECES + 1];
-    for (k, n) in nodes.iter_mut().enumerate() {
-        let kk = k as i64;
-        let inner = k > 0 && k < PIECES;
-        let z = if inner {
-            h * (k as f64 + 0.3 * (g(3 * kk) - 0.5)) / PIECES as f64
-        } else {
-            h * k as f64 / PIECES as f64
-        };
-        let (a, c) = if inner {
-            (
-                0.1 * gnarl * (g(3 * kk + 1) - 0.5),
-                0.1 * gnarl * (g(3 * kk + 2) - 0.5),
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        *n = (z, a * ct - c * st, a * st + c * ct);
-    }
-    for k in 0..PIECES {
-        let ((za, ax, ay), (zb, bx, by)) = (nodes[k], nodes[k + 1]);
-        let mut scale = 1.0 + 0.5 * gnarl * (g(20 + k as i64) - 0.5);
-        if k == 0 {
-            scale *= 1.0 + 0.2 * gnarl;
-        } else if k == PIECES - 1 {
-            scale *= 1.0 + 0.15 * gnarl * g(30);
-        }
-        // This piece's lean, and its axis' crossing of z = 0 (how a cylinder is placed).
-        let (plx, ply) = (lx + (bx - ax) / (zb - za), ly + (by - ay) / (zb - za));
-        let (x0, y0) = (
-            straight.x + lx * za + ax - plx * za,
-            straight.y + ly * za + ay - ply * za,
-        );
-        out.push(Prim {
-            x: x0,
-            y: y0,
-            shape: Shape::Cylinder {
-                r: r * scale,
-                z0: if k == 0 { 0.0 } else { za - 0.015 },
-                h: zb,
-                lx: plx,
-                ly: ply,
-            },
-            ..*straight
-        });
     }
 }
 

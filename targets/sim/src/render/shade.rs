@@ -13,11 +13,16 @@ fn in_shadow(prims: &[Prim], x: f64, y: f64, sun: [f64; 3]) -> bool {
     prims.iter().any(|p| {
         let o = [x, y, 0.0];
         match p.shape {
-            // A gnarled trunk's upper pieces: the sun's ray against the leaning piece itself.
+            // A gnarled trunk's upper pieces: the sun's ray against the leaning piece itself
+            // (its near side only: a ray entering through the open foot casts nothing).
             Shape::Cylinder { z0, .. } if z0 > 0.0 => intersect(p, o, sun).is_some(),
             Shape::Cylinder { r, h, .. } => {
                 // The shadow ray's horizontal path against the trunk's circle (the lean
-                // ignored, as the lab scenes have always been drawn).
+                // ignored, as the lab scenes have always been drawn). A gnarled trunk's foot
+                // piece goes this way too, though it leans more (up to about 0.5 m/m), so its
+                // shadow can break at the first joint: known, and left as the shipped model's
+                // training scenes were drawn; an exact test for every piece of a gnarled trunk
+                // (a flag on the piece, so that lab scenes keep theirs) belongs with a retrain.
                 let (dx, dy) = (sun[0], sun[1]);
                 let a = dx * dx + dy * dy;
                 let s = ((p.x - x) * dx + (p.y - y) * dy) / a.max(1e-12);

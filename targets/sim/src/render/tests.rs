@@ -194,26 +194,28 @@ fn posts_have_their_own_mask_and_a_summer_canopy_has_gaps() {
     assert!(gapped > solid, "gaps show more of it: {gapped} vs {solid}");
 }
 
-/// The trunk mask's (left edge, width) in px on each image row it covers, from the bottom up.
-fn trunk_rows(img: &Image) -> Vec<(usize, usize)> {
+/// The trunk mask's (row, left edge, width) in px on each image row it covers, from the
+/// bottom up.
+fn trunk_rows(img: &Image) -> Vec<(usize, usize, usize)> {
     let w = img.width as usize;
     img.mask
         .chunks(w)
+        .enumerate()
         .rev()
-        .filter_map(|row| {
+        .filter_map(|(v, row)| {
             let left = row.iter().position(|&m| m == 255)?;
             let right = row.iter().rposition(|&m| m == 255)?;
-            Some((left, right + 1 - left))
+            Some((v, left, right + 1 - left))
         })
         .collect()
 }
 
 /// Root-mean-square distance (px) of the trunk's centre line from its straight-line fit.
-fn bend_px(rows: &[(usize, usize)]) -> f64 {
+fn bend_px(rows: &[(usize, usize, usize)]) -> f64 {
     let n = rows.len() as f64;
     let c: Vec<f64> = rows
         .iter()
-        .map(|&(l, w)| l as f64 + w as f64 / 2.0)
+        .map(|&(_, l, w)| l as f64 + w as f64 / 2.0)
         .collect();
     let (mx, my) = ((n - 1.0) / 2.0, c.iter().sum::<f64>() / n);
     let sxy: f64 = c
@@ -256,24 +258,27 @@ fn gnarled_trunks_bend_and_swell_without_gaps() {
         let plain = draw(seed, 0.0);
         let gnarled = draw(seed, 1.0);
         let (a, b) = (trunk_rows(&plain), trunk_rows(&gnarled));
-        // The same foot and height: the pieces stack to the straight trunk's rows, with no
-        // row left empty where two pieces meet.
+        // The same foot and height: the pieces stack to the straight trunk's rows.
         assert!(
             (a.len() as i64 - b.len() as i64).abs() <= 3,
             "seed {seed}: {} rows straight, {} gnarled",
             a.len(),
             b.len()
         );
-        let span = gnarled
-            .mask
-            .chunks(128)
-            .filter(|r| r.contains(&255))
-            .count();
-        assert_eq!(span, b.len(), "seed {seed}: a gap row in the gnarled trunk");
+        // Every row from the foot to the top holds trunk, and each row's run touches the next
+        // one's: no piece is cut off from the one below it.
+        for pair in b.windows(2) {
+            let ((v0, l0, w0), (v1, l1, w1)) = (pair[0], pair[1]);
+            assert_eq!(v0, v1 + 1, "seed {seed}: no trunk on row {}", v1 + 1);
+            assert!(
+                l1 <= l0 + w0 && l0 <= l1 + w1,
+                "seed {seed}: rows {v0} and {v1} do not touch"
+            );
+        }
         straight_bend += bend_px(&a);
         gnarled_bend += bend_px(&b);
-        let swell = |rows: &[(usize, usize)]| {
-            rows.iter().map(|r| r.1).max().unwrap() - rows.iter().map(|r| r.1).min().unwrap()
+        let swell = |rows: &[(usize, usize, usize)]| {
+            rows.iter().map(|r| r.2).max().unwrap() - rows.iter().map(|r| r.2).min().unwrap()
         };
         straight_swell += swell(&a);
         gnarled_swell += swell(&b);
