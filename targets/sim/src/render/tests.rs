@@ -27,18 +27,24 @@ const CLEAN: DepthModel = DepthModel {
     hole_fraction: 0.0,
 };
 
-#[test]
-fn a_trunk_ahead_is_where_the_pinhole_model_puts_it() {
-    let (cam, mount) = camera();
-    let r = Renderer::new(&one_trunk(3.0), 1);
-    let img = r.render(
-        &cam,
-        &mount,
+/// `r` seen from the camera at the origin looking along +x, in the default light, with the
+/// clean sensor.
+fn ahead(r: &Renderer, cam: &Intrinsics, mount: &Transform) -> Image {
+    r.render(
+        cam,
+        mount,
         crate::pose::SimPose::new(0.0, 0.0, 0.0),
         &Look::default(),
         &CLEAN,
         &mut Rng::new(1),
-    );
+    )
+}
+
+#[test]
+fn a_trunk_ahead_is_where_the_pinhole_model_puts_it() {
+    let (cam, mount) = camera();
+    let r = Renderer::new(&one_trunk(3.0), 1);
+    let img = ahead(&r, &cam, &mount);
     let at = |u: usize, v: usize| v * 64 + u;
     // The centre column at the camera's height hits the trunk's front face: z = 3 − r, with
     // r in 0.035–0.06 m and the trunk's lean moving it by at most ±0.05 m at 0.5 m height.
@@ -97,14 +103,7 @@ fn the_sensor_model_drops_returns_beyond_range_and_at_the_hole_rate() {
 fn fog_washes_out_distant_contrast_and_depth() {
     let (cam, mount) = camera();
     let r = Renderer::new(&one_trunk(6.0), 1);
-    let clear = r.render(
-        &cam,
-        &mount,
-        crate::pose::SimPose::new(0.0, 0.0, 0.0),
-        &Look::default(),
-        &CLEAN,
-        &mut Rng::new(1),
-    );
+    let clear = ahead(&r, &cam, &mount);
     let foggy_look = Look {
         fog_visibility_m: 2.0,
         ..Look::default()
@@ -243,13 +242,10 @@ fn gnarled_trunks_bend_and_swell_without_gaps() {
             gnarl,
             ..Style::default()
         };
-        Renderer::styled(&one_trunk(1.5), seed, &style).render(
+        ahead(
+            &Renderer::styled(&one_trunk(1.5), seed, &style),
             &cam,
             &mount,
-            crate::pose::SimPose::new(0.0, 0.0, 0.0),
-            &Look::default(),
-            &CLEAN,
-            &mut Rng::new(1),
         )
     };
     let (mut straight_bend, mut gnarled_bend) = (0.0, 0.0);
