@@ -18,6 +18,7 @@ pub mod eval;
 pub mod io;
 pub mod limits;
 pub mod onnx;
+pub mod resample;
 pub mod split;
 pub mod yolo;
 

@@ -2,14 +2,18 @@
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
 //! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 16) and gives [1, C, H/s, W/s]:
-//! with C = 3 the probabilities of background, trunk and post (the shipped model, stride 2),
-//! with C = 1 the trunk probability alone (the models before issue 15); s = 2 or 4. C and s are
-//! read from the model at load. [`OnnxSegmenter`] keeps one optimised plan per input
+//! with C = 3 the probabilities of background, trunk and post, with C = 1 the trunk probability
+//! alone (the models before issue 15); s = 1, 2 or 4. A model whose output is named `logits`
+//! (the shipped one: full resolution, s = 1) gives the scores before the softmax, and the
+//! softmax over C (a sigmoid for C = 1) is taken here ([`softmax_planes`]): tract runs it
+//! inside the graph several times slower (`docs/performance.md`). Any other output name means
+//! probabilities. C, s and the output's kind are read from the model at load. [`OnnxSegmenter`] keeps one optimised plan per input
 //! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
 //! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
 //! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
 //! The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
 
+pub use super::resample::{to_chw, upsample_scores};
 use super::{Rgb, Segmenter};
 use tract_onnx::prelude::*;
 
@@ -30,11 +34,17 @@ pub struct OnnxSegmenter {
     plans: Vec<((u32, u32), Plan)>,
     /// Largest side of the working resolution, pixels (frames are scaled down to it).
     pub max_side: u32,
-    /// The output's resolution divisor (2 or 4), read from the model.
+    /// The output's resolution divisor (1, 2 or 4), read from the model.
     stride: u32,
     /// Output channels: 3 (background, trunk, post) or 1 (trunk), read from the model.
     classes: usize,
+    /// The output is the scores before the softmax (ONNX output name `logits`), not
+    /// probabilities: [`softmax_planes`] turns them into probabilities.
+    logits: bool,
 }
+
+/// The ONNX output name that marks scores before the softmax.
+pub const LOGITS_OUTPUT: &str = "logits";
 
 /// The output channel of the trunk probability, for a model with `classes` channels.
 fn trunk_channel(classes: usize) -> usize {
@@ -66,33 +76,36 @@ impl OnnxSegmenter {
         let (ni, no) = (model.inputs.len(), model.outputs.len());
         if ni != 1 || no != 1 {
             return Err(format!(
-                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 3 or 1, H/2, W/2 or H/4, W/4]; it has {ni} inputs and {no} outputs"
+                "{name}: expected one input `image` [1, 3, H, W] and one output [1, 3 or 1, H/s, W/s] (s = 1, 2 or 4); it has {ni} inputs and {no} outputs"
             ));
         }
+        let logits = model.outlet_label(model.outputs[0]) == Some(LOGITS_OUTPUT);
         let mut s = Self {
             model,
             plans: Vec::new(),
             max_side: WORKING_MAX_SIDE_PX,
             stride: 1,
             classes: 1,
+            logits,
         };
         let probe = s
             .infer(&vec![0.0; 3 * 32 * 32], 32, 32)
             .map_err(|e| format!("{name}: {e}"))?;
         s.classes = probe.0.len() / (probe.1 * probe.2).max(1);
         s.stride = match (probe.1, probe.2) {
+            (32, 32) => 1,
             (16, 16) => 2,
             (8, 8) => 4,
             (h, w) => {
                 return Err(format!(
-                    "{name}: for a 32x32 image the output is {w}x{h}, expected 16x16 or 8x8 (1/2 or 1/4 resolution)"
+                    "{name}: for a 32x32 image the output is {w}x{h}, expected 32x32, 16x16 or 8x8 (full, 1/2 or 1/4 resolution)"
                 ));
             }
         };
         Ok(s)
     }
 
-    /// The output's resolution divisor (2 or 4).
+    /// The output's resolution divisor (1, 2 or 4).
     pub fn stride(&self) -> u32 {
         self.stride
     }
@@ -188,87 +201,55 @@ impl OnnxSegmenter {
                 "output shape {shape:?}, expected [1, 3, H/s, W/s] (background, trunk, post) or [1, 1, H/s, W/s] (trunk)"
             ));
         }
-        Ok((view.iter().copied().collect(), shape[2], shape[3]))
+        let mut out: Vec<f32> = view.iter().copied().collect();
+        if self.logits {
+            softmax_planes(&mut out, shape[1]);
+        }
+        Ok((out, shape[2], shape[3]))
+    }
+
+    /// Whether the model's output is scores before the softmax (`logits`), which
+    /// [`Self::infer`] turns into probabilities.
+    pub fn gives_logits(&self) -> bool {
+        self.logits
     }
 }
 
-/// Bilinear sample of a `w`×`h` single-channel float image at (x, y) (pixel centres at
-/// integer + 0.5).
-pub(crate) fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
-    let (fx, fy) = (
-        (x - 0.5).clamp(0.0, (w - 1) as f32),
-        (y - 0.5).clamp(0.0, (h - 1) as f32),
-    );
-    let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
-    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
-    let (ax, ay) = (fx - x0 as f32, fy - y0 as f32);
-    let p = |x: usize, y: usize| img[y * w + x];
-    (p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax) * (1.0 - ay)
-        + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay
-}
-
-/// Bilinear taps along one axis: for each of `n` output samples over `src` input samples, the
-/// two source indices and the weight of the second (pixel centres at integer + 0.5).
-fn taps(n: usize, src: usize) -> Vec<(usize, usize, f32)> {
-    let k = src as f32 / n as f32;
-    (0..n)
-        .map(|i| {
-            let f = ((i as f32 + 0.5) * k - 0.5).clamp(0.0, (src - 1) as f32);
-            let i0 = f.floor() as usize;
-            (i0, (i0 + 1).min(src - 1), f - i0 as f32)
-        })
-        .collect()
-}
-
-/// `rgb` resized to `w`×`h` (bilinear) as CHW floats in 0..1.
-pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
-    let (sw, sh) = (rgb.width as usize, rgb.height as usize);
-    let (w, h) = (w as usize, h as usize);
-    let plane = w * h;
-    let mut out = vec![0.0f32; 3 * plane];
-    let d = rgb.data;
-    if (w, h) == (sw, sh) {
-        for (i, px) in d.chunks_exact(3).enumerate().take(plane) {
-            for c in 0..3 {
-                out[c * plane + i] = f32::from(px[c]) / 255.0;
+/// Scores before the softmax, as `classes` channel planes one after another, turned into
+/// probabilities in place: for each pixel the softmax over the channels, or for one channel
+/// its sigmoid. A pixel's scores are shifted by their largest first, so no `exp` overflows.
+/// `libm`'s `expf`, not the C library's: called right after tract, glibc's `expf` took about
+/// 140 ns a call on this machine's AVX-512 Xeon (28 ms for a 192×144 output, against under
+/// 1 ms for libm's), and libm gives the same bits everywhere.
+pub fn softmax_planes(v: &mut [f32], classes: usize) {
+    let plane = v.len() / classes.max(1);
+    if classes <= 1 {
+        for x in v.iter_mut() {
+            *x = 1.0 / (1.0 + libm::expf(-*x));
+        }
+    } else if classes == 3 {
+        let (a, rest) = v.split_at_mut(plane);
+        let (b, c) = rest.split_at_mut(plane);
+        for ((a, b), c) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+            let m = a.max(*b).max(*c);
+            let (ea, eb, ec) = (libm::expf(*a - m), libm::expf(*b - m), libm::expf(*c - m));
+            let k = 1.0 / (ea + eb + ec);
+            (*a, *b, *c) = (ea * k, eb * k, ec * k);
+        }
+    } else {
+        for i in 0..plane {
+            let m = (0..classes)
+                .map(|c| v[c * plane + i])
+                .fold(f32::MIN, f32::max);
+            let mut sum = 0.0;
+            for c in 0..classes {
+                let e = libm::expf(v[c * plane + i] - m);
+                v[c * plane + i] = e;
+                sum += e;
             }
-        }
-        return out;
-    }
-    let (tx, ty) = (taps(w, sw), taps(h, sh));
-    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
-        let (r0, r1) = (
-            &d[3 * y0 * sw..3 * (y0 + 1) * sw],
-            &d[3 * y1 * sw..3 * (y1 + 1) * sw],
-        );
-        for (x, &(x0, x1, ax)) in tx.iter().enumerate() {
-            for c in 0..3 {
-                let p = |r: &[u8], x: usize| f32::from(r[3 * x + c]);
-                let top = p(r0, x0) + (p(r0, x1) - p(r0, x0)) * ax;
-                let bot = p(r1, x0) + (p(r1, x1) - p(r1, x0)) * ax;
-                out[c * plane + y * w + x] = (top + (bot - top) * ay) / 255.0;
+            for c in 0..classes {
+                v[c * plane + i] /= sum;
             }
-        }
-    }
-    out
-}
-
-/// The `ow`×`oh` probability map `prob` resized to `w`×`h` (bilinear) as scores 0–255.
-/// Separable: each source row is first interpolated to the full width, then each output row is
-/// one blend of two of those rows.
-pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, out: &mut [u8]) {
-    let (tx, ty) = (taps(w, ow), taps(h, oh));
-    let mut wide = vec![0f32; oh * w];
-    for (y, dst) in wide.chunks_exact_mut(w).enumerate() {
-        let src = &prob[y * ow..(y + 1) * ow];
-        for (d, &(x0, x1, ax)) in dst.iter_mut().zip(&tx) {
-            *d = src[x0] + (src[x1] - src[x0]) * ax;
-        }
-    }
-    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
-        let (r0, r1) = (&wide[y0 * w..(y0 + 1) * w], &wide[y1 * w..(y1 + 1) * w]);
-        for ((o, a), b) in out[y * w..(y + 1) * w].iter_mut().zip(r0).zip(r1) {
-            *o = ((a + (b - a) * ay).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
         }
     }
 }
@@ -320,5 +301,73 @@ impl OnnxSegmenter {
             None => {}
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::softmax_planes;
+
+    /// The naive softmax of one pixel's scores.
+    fn naive(scores: &[f32]) -> Vec<f32> {
+        let e: Vec<f32> = scores.iter().map(|s| s.exp()).collect();
+        let sum: f32 = e.iter().sum();
+        e.iter().map(|x| x / sum).collect()
+    }
+
+    #[test]
+    fn softmax_planes_takes_each_pixels_softmax_over_the_channel_planes() {
+        // Three planes of four pixels: pixel i's scores are v[i], v[4 + i], v[8 + i].
+        let scores = [
+            [0.0f32, 1.0, -2.0],
+            [3.0, 3.0, 3.0],
+            [-1.5, 0.25, 4.0],
+            [10.0, -10.0, 0.0],
+        ];
+        let mut v = vec![0.0f32; 12];
+        for (i, s) in scores.iter().enumerate() {
+            for (c, x) in s.iter().enumerate() {
+                v[c * 4 + i] = *x;
+            }
+        }
+        softmax_planes(&mut v, 3);
+        for (i, s) in scores.iter().enumerate() {
+            let want = naive(s);
+            for c in 0..3 {
+                assert!((v[c * 4 + i] - want[c]).abs() < 1e-6, "pixel {i} class {c}");
+            }
+        }
+        // Four and two channels take the general path, one channel the sigmoid.
+        let mut four = vec![1.0f32, 0.0, 2.0, 0.0, 3.0, 0.0, 4.0, 0.0];
+        softmax_planes(&mut four, 4);
+        let want = naive(&[1.0, 2.0, 3.0, 4.0]);
+        for c in 0..4 {
+            assert!((four[2 * c] - want[c]).abs() < 1e-6 && (four[2 * c + 1] - 0.25).abs() < 1e-6);
+        }
+        let mut two = vec![2.0f32, -1.0];
+        softmax_planes(&mut two, 2);
+        assert!((two[0] - naive(&[2.0, -1.0])[0]).abs() < 1e-6);
+        let mut one = vec![0.0f32, 2.0];
+        softmax_planes(&mut one, 1);
+        assert!(
+            (one[0] - 0.5).abs() < 1e-6 && (one[1] - 1.0 / (1.0 + (-2.0f32).exp())).abs() < 1e-6
+        );
+    }
+
+    #[test]
+    fn softmax_planes_does_not_overflow_on_large_scores() {
+        let mut v = vec![1000.0f32, -1000.0, 999.0, 1000.0, -1.0e30, -1.0e30];
+        softmax_planes(&mut v, 3);
+        let (p0, p1) = ((v[0], v[2], v[4]), (v[1], v[3], v[5]));
+        for p in [p0, p1] {
+            assert!(
+                [p.0, p.1, p.2]
+                    .iter()
+                    .all(|x| x.is_finite() && (0.0..=1.0).contains(x))
+            );
+            assert!((p.0 + p.1 + p.2 - 1.0).abs() < 1e-6);
+        }
+        assert!((p0.0 - 1.0 / (1.0 + (-1.0f32).exp())).abs() < 1e-6 && p0.2 == 0.0);
+        assert!(p1.2 == 0.0 && p1.1 > 0.999_999);
     }
 }

@@ -465,7 +465,7 @@ impl Segmenter for YoloSeg {
                 for i in &inst {
                     let inside =
                         ix >= i.bbox[0] && ix < i.bbox[2] && iy >= i.bbox[1] && iy < i.bbox[3];
-                    if inside && super::onnx::bilinear(&i.logits, pw, ph, px, py) > 0.0 {
+                    if inside && super::resample::bilinear(&i.logits, pw, ph, px, py) > 0.0 {
                         let s = 129 + (i.score.clamp(0.0, 1.0) * 126.0).round() as u8;
                         out[y * w + x] = out[y * w + x].max(s);
                     }

@@ -1,0 +1,90 @@
+//! Bilinear resampling between a frame and the network's working and output resolutions: the
+//! frame scaled to the network's input (RGB bytes to CHW floats in 0..1, [`to_chw`]), the
+//! output's probabilities scaled back to the frame as scores 0–255 ([`upsample_scores`]), and
+//! one bilinear sample of a float map ([`bilinear`]). Pixel centres sit at integer + 0.5
+//! everywhere, so a map and its rescaled copy cover the same area. The glue around the
+//! paper's grapevine identification (Sec. III-B: the trunk segmentation that feeds its
+//! Algorithm 2), not part of the method itself.
+
+use super::Rgb;
+
+/// Bilinear sample of a `w`×`h` single-channel float image at (x, y) (pixel centres at
+/// integer + 0.5).
+pub(crate) fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
+    let (fx, fy) = (
+        (x - 0.5).clamp(0.0, (w - 1) as f32),
+        (y - 0.5).clamp(0.0, (h - 1) as f32),
+    );
+    let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (ax, ay) = (fx - x0 as f32, fy - y0 as f32);
+    let p = |x: usize, y: usize| img[y * w + x];
+    (p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax) * (1.0 - ay)
+        + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay
+}
+
+/// Bilinear taps along one axis: for each of `n` output samples over `src` input samples, the
+/// two source indices and the weight of the second (pixel centres at integer + 0.5).
+fn taps(n: usize, src: usize) -> Vec<(usize, usize, f32)> {
+    let k = src as f32 / n as f32;
+    (0..n)
+        .map(|i| {
+            let f = ((i as f32 + 0.5) * k - 0.5).clamp(0.0, (src - 1) as f32);
+            let i0 = f.floor() as usize;
+            (i0, (i0 + 1).min(src - 1), f - i0 as f32)
+        })
+        .collect()
+}
+
+/// `rgb` resized to `w`×`h` (bilinear) as CHW floats in 0..1.
+pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
+    let (sw, sh) = (rgb.width as usize, rgb.height as usize);
+    let (w, h) = (w as usize, h as usize);
+    let plane = w * h;
+    let mut out = vec![0.0f32; 3 * plane];
+    let d = rgb.data;
+    if (w, h) == (sw, sh) {
+        for (i, px) in d.chunks_exact(3).enumerate().take(plane) {
+            for c in 0..3 {
+                out[c * plane + i] = f32::from(px[c]) / 255.0;
+            }
+        }
+        return out;
+    }
+    let (tx, ty) = (taps(w, sw), taps(h, sh));
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        let (r0, r1) = (
+            &d[3 * y0 * sw..3 * (y0 + 1) * sw],
+            &d[3 * y1 * sw..3 * (y1 + 1) * sw],
+        );
+        for (x, &(x0, x1, ax)) in tx.iter().enumerate() {
+            for c in 0..3 {
+                let p = |r: &[u8], x: usize| f32::from(r[3 * x + c]);
+                let top = p(r0, x0) + (p(r0, x1) - p(r0, x0)) * ax;
+                let bot = p(r1, x0) + (p(r1, x1) - p(r1, x0)) * ax;
+                out[c * plane + y * w + x] = (top + (bot - top) * ay) / 255.0;
+            }
+        }
+    }
+    out
+}
+
+/// The `ow`×`oh` probability map `prob` resized to `w`×`h` (bilinear) as scores 0–255.
+/// Separable: each source row is first interpolated to the full width, then each output row is
+/// one blend of two of those rows.
+pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, out: &mut [u8]) {
+    let (tx, ty) = (taps(w, ow), taps(h, oh));
+    let mut wide = vec![0f32; oh * w];
+    for (y, dst) in wide.chunks_exact_mut(w).enumerate() {
+        let src = &prob[y * ow..(y + 1) * ow];
+        for (d, &(x0, x1, ax)) in dst.iter_mut().zip(&tx) {
+            *d = src[x0] + (src[x1] - src[x0]) * ax;
+        }
+    }
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        let (r0, r1) = (&wide[y0 * w..(y0 + 1) * w], &wide[y1 * w..(y1 + 1) * w]);
+        for ((o, a), b) in out[y * w..(y + 1) * w].iter_mut().zip(r0).zip(r1) {
+            *o = ((a + (b - a) * ay).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        }
+    }
+}
