@@ -2,9 +2,11 @@
 stride 16 (or 8), and a light U-Net decoder to stride 4; the head scores s x s sub-cells of each
 stride-4 cell (`subpixel`, laid out by a pixel shuffle), so the output is at stride 4/s.
 
-Classes: 0 background, 1 trunk, 2 post. Output `classes` [1, 3, H/s, W/s], s = 2 or 4: the
-softmax probabilities (written out element-wise: see `LiteSeg.forward`). Input `image` [1, 3, H, W], RGB float32 in 0..1, H and W multiples of 16 (8 for
-a stride-8 cut); the Lite input scaling, (x·255 − 127)/128, is inside the graph.
+Classes: 0 background, 1 trunk, 2 post. `LiteSeg` gives [1, 3, H/s, W/s], s = 4 / `subpixel`
+(1, 2 or 4): the softmax probabilities (written out element-wise: see `LiteSeg.forward`); the
+exported graph (`Logits`) ends at the scores before the softmax, output `logits`. Input
+`image` [1, 3, H, W], RGB float32 in 0..1, H and W multiples of 16 (8 for a stride-8 cut); the
+Lite input scaling, (x·255 − 127)/128, is inside the graph.
 
 The backbone's convolutions were trained with TensorFlow "same" padding; here each has a fixed
 symmetric padding of k//2 inside the convolution (see `StaticSame`), so the exported graph has
@@ -114,9 +116,22 @@ class LiteSeg(nn.Module):
         return F.pixel_shuffle(y, self.subpixel) if self.subpixel > 1 else y
 
     def forward(self, x):
-        # The softmax written out: tract runs an ONNX Softmax over the channel axis of an NCHW
-        # map far slower than these element-wise operators (measured at 192x144 with the
-        # output at stride 2: 10.3 ms against 1.5 ms; docs/performance.md).
+        # The probabilities, for training (the export, `Logits`, ends before them). Written out
+        # rather than an ONNX Softmax, which tract ran over the channel axis of an NCHW map far
+        # slower (192x144, output at stride 2: 10.3 ms against 1.5 ms; docs/performance.md).
         y = self.forward_logits(x)
         e = torch.exp(y - y.max(1, keepdim=True)[0])
         return e / e.sum(1, keepdim=True)
+
+
+class Logits(nn.Module):
+    """The exported graph: `model`'s scores before the softmax (ONNX output `logits`). vinepilot
+    takes the softmax itself: inside the graph it was tract's slowest step (at 192x144 with a
+    full-resolution output, about 5.7 ms of a 15.5 ms network; docs/performance.md)."""
+
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+
+    def forward(self, x):
+        return self.model.forward_logits(x)

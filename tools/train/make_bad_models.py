@@ -10,7 +10,8 @@ segmenter or a YOLOv8-seg export:
 - `two-channel-output.onnx`: input [1, 3, H, W], output [1, 2, H/4, W/4] (neither one trunk map
   nor the three classes);
 - `two-outputs.onnx`: one input, two outputs (a segmenter has one);
-- `full-res-output.onnx`: output at the input's resolution [1, 1, H, W] (stride 1, not 2 or 4).
+- `eighth-res-output.onnx`: output at 1/8 of the input's resolution [1, 1, H/8, W/8] (stride 8,
+  not 1, 2 or 4; full resolution was a bad model until the shipped model's head reached it).
 """
 import argparse, os
 
@@ -38,7 +39,7 @@ def main():
         "gray-input.onnx": (nn.Conv2d(1, 1, 3, 4, 1), (1, 1, 32, 32), ["trunk"]),
         "two-channel-output.onnx": (nn.Conv2d(3, 2, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
         "two-outputs.onnx": (Two(), (1, 3, 32, 32), ["a", "b"]),
-        "full-res-output.onnx": (nn.Conv2d(3, 1, 3, 1, 1), (1, 3, 32, 32), ["trunk"]),
+        "eighth-res-output.onnx": (nn.Conv2d(3, 1, 3, 8, 1), (1, 3, 32, 32), ["trunk"]),
     }
     for name, (m, shape, outs) in cases.items():
         path = os.path.join(a.out, name)

@@ -305,8 +305,8 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
         ),
         (
             "--model",
-            "bad-models/full-res-output.onnx",
-            "expected 16x16 or 8x8",
+            "bad-models/eighth-res-output.onnx",
+            "expected 32x32, 16x16 or 8x8",
         ),
         (
             "--yolo",

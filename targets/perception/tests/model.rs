@@ -1,6 +1,7 @@
 //! The shipped trunk model under tract: its output (every channel: three for the shipped
 //! three-class model, one for a one-class one) equals the training framework's on the saved
-//! input within 1e-4.
+//! input within 1e-4. The shipped model ends at its scores (`logits`), so this checks
+//! vinepilot's softmax (`onnx::softmax_planes`) against PyTorch's probabilities too.
 use vinepilot_perception::onnx::OnnxSegmenter;
 
 #[test]
@@ -21,6 +22,7 @@ fn tract_matches_the_training_framework_on_the_saved_input() {
     let n_in = (3 * w * h) as usize;
     let (input, want) = floats.split_at(n_in);
     let mut m = OnnxSegmenter::shipped().unwrap();
+    assert!(m.gives_logits(), "the shipped model's output is `logits`");
     let (got, oh, ow) = m.infer(input, w, h).unwrap();
     let c = m.classes();
     assert_eq!(

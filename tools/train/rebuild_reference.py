@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""PyTorch's probabilities for a saved input, from an exported full-resolution model alone.
+
+    python3 tools/train/rebuild_reference.py MODEL.onnx REFERENCE.bin [OUT.bin]
+
+Rebuilds `liteseg.LiteSeg` (cut 16, decoder 64, one fuse convolution, `subpixel` 4) in PyTorch
+from the ONNX file's weights: the exporter folds each BatchNorm into its convolution, so here
+each BatchNorm becomes the identity plus the folded bias. Runs it on REFERENCE.bin's input,
+prints its largest difference from onnxruntime's output with a softmax, and with OUT.bin writes
+REFERENCE.bin's input and PyTorch's probabilities there (the layout `train.py` writes).
+
+Why: the shipped model's trainer run saved its reference output with the network in training
+mode (batch statistics; `train.py` now calls `eval()` after the export), while its ONNX was the
+evaluation network. This tool made the shipped `trunk-seg.reference.bin` again from the model
+itself, without a second 85-minute training. Development only, like the trainer.
+"""
+import os, struct, sys
+
+import numpy as np
+import onnx
+import torch
+from onnx import numpy_helper
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import liteseg  # noqa: E402
+
+torch.manual_seed(0)
+path, ref = sys.argv[1], sys.argv[2]
+m = onnx.load(path)
+init = {i.name: torch.tensor(numpy_helper.to_array(i).copy()) for i in m.graph.initializer}
+convs = [n for n in m.graph.node if n.op_type == "Conv"]
+net = liteseg.LiteSeg(cut=16, dec=64, pretrained=False, fuse_convs=1, subpixel=4).eval()
+order = []
+hooks = [mod.register_forward_hook(lambda mod, i, o: order.append(mod.conv if isinstance(mod, liteseg.StaticSame) else mod)) for mod in net.modules() if isinstance(mod, liteseg.StaticSame) or (isinstance(mod, torch.nn.Conv2d) and not isinstance(mod, torch.nn.ConvTranspose2d))]
+with torch.no_grad(): net(torch.zeros(1, 3, 32, 32))
+for h in hooks: h.remove()
+assert len(order) == len(convs), (len(order), len(convs))
+# The BatchNorms in forward order: each convolution without a bias is followed by its own
+# (checked by the channel count below).
+bns = []
+hooks = [mod.register_forward_hook(lambda mod, i, o: bns.append(mod)) for mod in net.modules() if isinstance(mod, torch.nn.BatchNorm2d)]
+with torch.no_grad(): net(torch.zeros(1, 3, 32, 32))
+for h in hooks: h.remove()
+with torch.no_grad():
+    for bn in bns:
+        bn.weight.fill_(1.0); bn.bias.zero_(); bn.running_mean.zero_(); bn.running_var.fill_(1.0 - bn.eps)
+    bi = 0
+    for mod, node in zip(order, convs):
+        w = init[node.input[1]]
+        assert tuple(w.shape) == tuple(mod.weight.shape), (node.name, w.shape, mod.weight.shape)
+        mod.weight.copy_(w)
+        b = init[node.input[2]] if len(node.input) > 2 else None
+        if mod.bias is not None:
+            mod.bias.copy_(b)
+        else:
+            bn = bns[bi]; bi += 1
+            assert bn.num_features == w.shape[0]
+            bn.bias.copy_(b)
+    assert bi == len(bns), (bi, len(bns))
+    net.up8.up.weight.copy_(init["model.up8.up.weight"]); net.up16.up.weight.copy_(init["model.up16.up.weight"])
+    net.mean.copy_(init["model.mean"]); net.std.copy_(init["model.std"])
+b = open(ref, "rb").read()
+h, w = struct.unpack("<II", b[:8])
+x = torch.tensor(np.frombuffer(b[8:8 + 12 * h * w], "<f4").reshape(1, 3, h, w).copy())
+with torch.no_grad():
+    y = net(x)
+import onnxruntime as ort
+o = ort.InferenceSession(path, providers=["CPUExecutionProvider"]).run(None, {"image": x.numpy()})[0]
+p = torch.tensor(o).softmax(1)
+print("PyTorch (rebuilt) against onnxruntime + softmax: largest difference", (p - y).abs().max().item())
+if len(sys.argv) > 3:
+    with open(sys.argv[3], "wb") as f:
+        f.write(struct.pack("<II", h, w)); f.write(x.numpy().astype("<f4").tobytes()); f.write(y.numpy().astype("<f4").tobytes())
+    print("wrote", sys.argv[3])
