@@ -1,6 +1,7 @@
 """The three-class segmenter: EfficientNet-Lite0's pretrained stem and first blocks, cut at
-stride 16 (or 8), and a light U-Net decoder to stride 4; the head scores s x s sub-cells of each
-stride-4 cell (`subpixel`, laid out by a pixel shuffle), so the output is at stride 4/s.
+stride 16 (or 8), and a light U-Net decoder to stride 4; the head scores `subpixel` x `subpixel`
+sub-cells of each stride-4 cell (laid out by a pixel shuffle), so the output is at stride
+s = 4 / `subpixel`.
 
 Classes: 0 background, 1 trunk, 2 post. `LiteSeg` gives [1, 3, H/s, W/s], s = 4 / `subpixel`
 (1, 2 or 4): the softmax probabilities (written out element-wise: see `LiteSeg.forward`); the

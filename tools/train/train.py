@@ -228,7 +228,9 @@ class Teacher:
             [self.session.run(None, {"image": x[None].numpy()})[0] for x in bx]))
         # A model whose output is `logits` (this trainer's since the full-resolution head)
         # leaves the softmax to its reader; one whose output is `classes` gives probabilities.
-        return outs.softmax(1) if self.session.get_outputs()[0].name == "logits" else outs
+        if self.session.get_outputs()[0].name != "logits":
+            return outs
+        return outs.softmax(1) if outs.shape[1] > 1 else outs.sigmoid()
 
 
 def metrics(model, xs, ys):
@@ -402,9 +404,10 @@ def main():
     torch.onnx.export(liteseg.Logits(model).eval(), torch.zeros(1, 3, SIZE, SIZE), onnx_path,
                       input_names=["image"], output_names=["logits"], opset_version=17,
                       dynamic_axes=None, dynamo=False)
-    # The export puts the wrapper back in the mode it had, and that reaches the model: a wrapper
-    # left in training mode made the saved output below come from batch statistics (the
-    # shipped model's first reference file; its ONNX was right).
+    # The export puts the module it is given back in the mode it had, and that reaches the
+    # model: a wrapper left in training mode made the saved output below come from batch
+    # statistics (the shipped model's first reference file; its ONNX was right). The `.eval()`
+    # on the wrapper prevents it; this one keeps the model in eval mode whatever is exported.
     model.eval()
     with torch.no_grad():
         x = xte[:1]

@@ -56,7 +56,7 @@ fn frame(c: &mut Criterion) {
     // The parts: the network alone at the working resolution, and the whole segmentation
     // (resize, network, scores back at 640x480).
     let (ww, wh) = m.working_size(w, h);
-    let chw = vinepilot_perception::onnx::to_chw(&img, ww, wh);
+    let chw = vinepilot_perception::resample::to_chw(&img, ww, wh);
     c.bench_function(&format!("trunk_model_{ww}x{wh}"), |b| {
         b.iter(|| black_box(m.infer(&chw, ww, wh).unwrap().1))
     });

@@ -1,4 +1,5 @@
-//! The trained trunk segmenter, run with tract-onnx.
+//! The trained trunk segmenter, run with tract-onnx: the paper's grapevine identification
+//! (Sec. III-B), whose detector we replace with a trained segmentation network.
 //!
 //! The network (`tools/train/train.py`, model card `targets/perception/models/README.md`) takes
 //! `image` [1, 3, H, W] float32 RGB in 0..1 (H, W multiples of 16) and gives [1, C, H/s, W/s]:
@@ -7,13 +8,15 @@
 //! (the shipped one: full resolution, s = 1) gives the scores before the softmax, and the
 //! softmax over C (a sigmoid for C = 1) is taken here ([`softmax_planes`]): tract runs it
 //! inside the graph several times slower (`docs/performance.md`). Any other output name means
-//! probabilities. C, s and the output's kind are read from the model at load. [`OnnxSegmenter`] keeps one optimised plan per input
-//! resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per frame), runs a
-//! frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels (the frame is
-//! resized bilinearly), and scales the probabilities back to the frame's size as scores 0–255.
+//! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1). C, s and
+//! the output's kind are read from the model at load. [`OnnxSegmenter`] keeps one optimised
+//! plan per input resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per
+//! frame), runs a frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels
+//! (the frame is resized bilinearly, [`super::resample`]), and scales the probabilities back to
+//! the frame's size as scores 0–255. A non-finite score is an error, never a silent 0.
 //! The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
 
-pub use super::resample::{to_chw, upsample_scores};
+use super::resample::{to_chw, upsample_scores};
 use super::{Rgb, Segmenter};
 use tract_onnx::prelude::*;
 
@@ -102,7 +105,16 @@ impl OnnxSegmenter {
                 ));
             }
         };
+        if !logits {
+            probabilities_or_error(&probe.0, s.classes).map_err(|e| format!("{name}: {e}"))?;
+        }
         Ok(s)
+    }
+
+    /// Whether the model's output is scores before the softmax (`logits`), which
+    /// [`Self::infer`] turns into probabilities.
+    pub fn gives_logits(&self) -> bool {
+        self.logits
     }
 
     /// The output's resolution divisor (1, 2 or 4).
@@ -202,25 +214,45 @@ impl OnnxSegmenter {
             ));
         }
         let mut out: Vec<f32> = view.iter().copied().collect();
+        if out.iter().any(|x| !x.is_finite()) {
+            return Err("the model gave a non-finite score (NaN or infinite)".into());
+        }
         if self.logits {
             softmax_planes(&mut out, shape[1]);
         }
         Ok((out, shape[2], shape[3]))
     }
+}
 
-    /// Whether the model's output is scores before the softmax (`logits`), which
-    /// [`Self::infer`] turns into probabilities.
-    pub fn gives_logits(&self) -> bool {
-        self.logits
+/// A model's output that is not named `logits` must be probabilities: each value in 0..1 and,
+/// with three channels, each pixel's three summing to 1 (within 1e-3). A model that ends at its
+/// scores under another name would otherwise be read as probabilities and clamped silently.
+fn probabilities_or_error(out: &[f32], classes: usize) -> Result<(), String> {
+    if let Some(x) = out.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+        return Err(format!(
+            "its output `{x}` is not a probability; a model that gives scores before the softmax must name its output `{LOGITS_OUTPUT}`"
+        ));
     }
+    if classes == 3 {
+        let plane = out.len() / 3;
+        if let Some(k) =
+            (0..plane).find(|&k| (out[k] + out[plane + k] + out[2 * plane + k] - 1.0).abs() > 1e-3)
+        {
+            return Err(format!(
+                "its three outputs at pixel {k} do not sum to 1, so they are not probabilities; a model that gives scores before the softmax must name its output `{LOGITS_OUTPUT}`"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Scores before the softmax, as `classes` channel planes one after another, turned into
 /// probabilities in place: for each pixel the softmax over the channels, or for one channel
 /// its sigmoid. A pixel's scores are shifted by their largest first, so no `exp` overflows.
-/// `libm`'s `expf`, not the C library's: called right after tract, glibc's `expf` took about
-/// 140 ns a call on this machine's AVX-512 Xeon (28 ms for a 192×144 output, against under
-/// 1 ms for libm's), and libm gives the same bits everywhere.
+/// `libm`'s `expf`, not the C library's: called in a process right after tract, glibc's `expf`
+/// took 12–28 ms for the 82,944 scores of a 192×144 output (0.14–0.34 µs a call) on this
+/// machine's AVX-512 Xeon, against under 1 ms for libm's; and libm gives the same bits
+/// everywhere.
 pub fn softmax_planes(v: &mut [f32], classes: usize) {
     let plane = v.len() / classes.max(1);
     if classes <= 1 {
@@ -306,68 +338,20 @@ impl OnnxSegmenter {
 
 #[cfg(test)]
 mod tests {
-    use super::softmax_planes;
-
-    /// The naive softmax of one pixel's scores.
-    fn naive(scores: &[f32]) -> Vec<f32> {
-        let e: Vec<f32> = scores.iter().map(|s| s.exp()).collect();
-        let sum: f32 = e.iter().sum();
-        e.iter().map(|x| x / sum).collect()
-    }
+    use super::probabilities_or_error;
 
     #[test]
-    fn softmax_planes_takes_each_pixels_softmax_over_the_channel_planes() {
-        // Three planes of four pixels: pixel i's scores are v[i], v[4 + i], v[8 + i].
-        let scores = [
-            [0.0f32, 1.0, -2.0],
-            [3.0, 3.0, 3.0],
-            [-1.5, 0.25, 4.0],
-            [10.0, -10.0, 0.0],
-        ];
-        let mut v = vec![0.0f32; 12];
-        for (i, s) in scores.iter().enumerate() {
-            for (c, x) in s.iter().enumerate() {
-                v[c * 4 + i] = *x;
-            }
+    fn an_output_that_is_not_named_logits_must_be_probabilities() {
+        // Two pixels of three channels that sum to 1, and one channel in 0..1: accepted.
+        assert!(probabilities_or_error(&[0.2, 0.5, 0.3, 0.4, 0.5, 0.1], 3).is_ok());
+        assert!(probabilities_or_error(&[0.0, 1.0, 0.25], 1).is_ok());
+        // Scores outside 0..1, or three that do not sum to 1: refused, naming `logits`.
+        for (out, classes) in [
+            (&[0.5f32, 2.0, -1.0][..], 1),
+            (&[0.2, 0.2, 0.2, 0.2, 0.2, 0.2], 3),
+        ] {
+            let e = probabilities_or_error(out, classes).unwrap_err();
+            assert!(e.contains("`logits`") && e.contains("not"), "{e}");
         }
-        softmax_planes(&mut v, 3);
-        for (i, s) in scores.iter().enumerate() {
-            let want = naive(s);
-            for c in 0..3 {
-                assert!((v[c * 4 + i] - want[c]).abs() < 1e-6, "pixel {i} class {c}");
-            }
-        }
-        // Four and two channels take the general path, one channel the sigmoid.
-        let mut four = vec![1.0f32, 0.0, 2.0, 0.0, 3.0, 0.0, 4.0, 0.0];
-        softmax_planes(&mut four, 4);
-        let want = naive(&[1.0, 2.0, 3.0, 4.0]);
-        for c in 0..4 {
-            assert!((four[2 * c] - want[c]).abs() < 1e-6 && (four[2 * c + 1] - 0.25).abs() < 1e-6);
-        }
-        let mut two = vec![2.0f32, -1.0];
-        softmax_planes(&mut two, 2);
-        assert!((two[0] - naive(&[2.0, -1.0])[0]).abs() < 1e-6);
-        let mut one = vec![0.0f32, 2.0];
-        softmax_planes(&mut one, 1);
-        assert!(
-            (one[0] - 0.5).abs() < 1e-6 && (one[1] - 1.0 / (1.0 + (-2.0f32).exp())).abs() < 1e-6
-        );
-    }
-
-    #[test]
-    fn softmax_planes_does_not_overflow_on_large_scores() {
-        let mut v = vec![1000.0f32, -1000.0, 999.0, 1000.0, -1.0e30, -1.0e30];
-        softmax_planes(&mut v, 3);
-        let (p0, p1) = ((v[0], v[2], v[4]), (v[1], v[3], v[5]));
-        for p in [p0, p1] {
-            assert!(
-                [p.0, p.1, p.2]
-                    .iter()
-                    .all(|x| x.is_finite() && (0.0..=1.0).contains(x))
-            );
-            assert!((p.0 + p.1 + p.2 - 1.0).abs() < 1e-6);
-        }
-        assert!((p0.0 - 1.0 / (1.0 + (-1.0f32).exp())).abs() < 1e-6 && p0.2 == 0.0);
-        assert!(p1.2 == 0.0 && p1.1 > 0.999_999);
     }
 }

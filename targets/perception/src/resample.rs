@@ -88,3 +88,74 @@ pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, o
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taps_at_the_same_size_are_the_identity_and_halving_blends_pairs() {
+        for (i, &(i0, _, a)) in taps(5, 5).iter().enumerate() {
+            assert_eq!((i0, a), (i, 0.0));
+        }
+        // 4 samples over 8: centres at 1.5, 3.5, ... fall half-way between source pixels.
+        for (i, &(i0, i1, a)) in taps(4, 8).iter().enumerate() {
+            assert_eq!((i0, i1), (2 * i, 2 * i + 1));
+            assert!((a - 0.5).abs() < 1e-6);
+        }
+        // Upsampling clamps at the borders instead of reading past them.
+        let t = taps(8, 2);
+        assert_eq!((t[0].0, t[0].2), (0, 0.0));
+        assert_eq!(t[7].1, 1);
+    }
+
+    #[test]
+    fn to_chw_gives_channel_planes_in_0_to_1_at_any_size() {
+        let px = [10u8, 128, 255];
+        let data: Vec<u8> = px.iter().copied().cycle().take(3 * 6 * 4).collect();
+        let rgb = Rgb {
+            width: 6,
+            height: 4,
+            data: &data,
+        };
+        for (w, h) in [(6, 4), (3, 2), (12, 8)] {
+            let chw = to_chw(&rgb, w, h);
+            let plane = (w * h) as usize;
+            assert_eq!(chw.len(), 3 * plane);
+            for (c, v) in px.iter().enumerate() {
+                let want = f32::from(*v) / 255.0;
+                assert!(
+                    chw[c * plane..(c + 1) * plane]
+                        .iter()
+                        .all(|x| (x - want).abs() < 1e-6)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn upsample_scores_keeps_levels_and_order() {
+        let mut out = vec![0u8; 8 * 4];
+        upsample_scores(&[0.5; 4], 2, 2, 8, 4, &mut out);
+        assert!(out.iter().all(|&s| s == 128));
+        // Left column 0, right column 1: each output row rises from 0 to 255.
+        upsample_scores(&[0.0, 1.0, 0.0, 1.0], 2, 2, 8, 4, &mut out);
+        for row in out.chunks_exact(8) {
+            assert_eq!((row[0], row[7]), (0, 255));
+            assert!(row.windows(2).all(|p| p[0] <= p[1]));
+        }
+        // Out-of-range probabilities are clamped, not wrapped.
+        upsample_scores(&[1.5, -0.5, 1.5, -0.5], 2, 2, 2, 2, &mut out[..4]);
+        assert_eq!(&out[..4], &[255, 0, 255, 0]);
+    }
+
+    #[test]
+    fn bilinear_is_exact_at_pixel_centres_and_blends_between() {
+        let img = [0.0f32, 1.0, 2.0, 3.0];
+        assert_eq!(bilinear(&img, 2, 2, 0.5, 0.5), 0.0);
+        assert_eq!(bilinear(&img, 2, 2, 1.5, 1.5), 3.0);
+        assert!((bilinear(&img, 2, 2, 1.0, 1.0) - 1.5).abs() < 1e-6);
+        // Outside the image it clamps to the border.
+        assert_eq!(bilinear(&img, 2, 2, -4.0, 0.5), 0.0);
+    }
+}

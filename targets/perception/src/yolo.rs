@@ -410,7 +410,7 @@ fn letterbox(rgb: &Rgb<'_>, w: u32, h: u32) -> (Letterbox, Vec<f32>) {
         ((w - nw) as f32 / 2.0 - 0.1).round().max(0.0) as u32,
         ((h - nh) as f32 / 2.0 - 0.1).round().max(0.0) as u32,
     );
-    let inner = super::onnx::to_chw(rgb, nw, nh);
+    let inner = super::resample::to_chw(rgb, nw, nh);
     let plane = (w * h) as usize;
     let mut out = vec![114.0 / 255.0; 3 * plane];
     for c in 0..3 {
