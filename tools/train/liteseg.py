@@ -13,6 +13,8 @@ The backbone's convolutions were trained with TensorFlow "same" padding; here ea
 symmetric padding of k//2 inside the convolution (see `StaticSame`), so the exported graph has
 no shape arithmetic and no separate pad operators.
 """
+import struct
+
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
@@ -125,8 +127,22 @@ class LiteSeg(nn.Module):
         return e / e.sum(1, keepdim=True)
 
 
+LOGITS_OUTPUT = "logits"
+"""The ONNX output name of an exported graph that ends at the scores (vinepilot's
+`onnx::LOGITS_OUTPUT`): its reader takes the softmax."""
+
+
+def write_reference(path, x, probs):
+    """The tract test's reference file: u32 H, u32 W (little-endian), then the input `x`
+    [1, 3, H, W] and the probabilities `probs`, as little-endian float32."""
+    with open(path, "wb") as f:
+        f.write(struct.pack("<II", x.shape[2], x.shape[3]))
+        f.write(x.numpy().astype("<f4").tobytes())
+        f.write(probs.numpy().astype("<f4").tobytes())
+
+
 class Logits(nn.Module):
-    """The exported graph: `model`'s scores before the softmax (ONNX output `logits`). vinepilot
+    """The exported graph: `model`'s scores before the softmax (ONNX output `LOGITS_OUTPUT`). vinepilot
     takes the softmax itself: inside the graph it was tract's slowest step (at 192x144 with a
     full-resolution output, about 5.7 ms of a 15.5 ms network; docs/performance.md)."""
 

@@ -18,6 +18,7 @@ import os, struct, sys
 
 import numpy as np
 import onnx
+import onnxruntime as ort
 import torch
 from onnx import numpy_helper
 
@@ -30,17 +31,27 @@ m = onnx.load(path)
 init = {i.name: torch.tensor(numpy_helper.to_array(i).copy()) for i in m.graph.initializer}
 convs = [n for n in m.graph.node if n.op_type == "Conv"]
 net = liteseg.LiteSeg(cut=16, dec=64, pretrained=False, fuse_convs=1, subpixel=4).eval()
-order = []
-hooks = [mod.register_forward_hook(lambda mod, i, o: order.append(mod.conv if isinstance(mod, liteseg.StaticSame) else mod)) for mod in net.modules() if isinstance(mod, liteseg.StaticSame) or (isinstance(mod, torch.nn.Conv2d) and not isinstance(mod, torch.nn.ConvTranspose2d))]
-with torch.no_grad(): net(torch.zeros(1, 3, 32, 32))
-for h in hooks: h.remove()
+# The convolutions and BatchNorms in forward order, from one pass: each convolution without a
+# bias is followed by its own BatchNorm (checked by the channel count below). The pretrained
+# blocks call their convolution through `StaticSame`, whose inner module never runs itself.
+order, bns = [], []
+
+
+def record(mod, i, o):
+    if isinstance(mod, torch.nn.BatchNorm2d):
+        bns.append(mod)
+    else:
+        order.append(mod.conv if isinstance(mod, liteseg.StaticSame) else mod)
+
+
+hooks = [mod.register_forward_hook(record) for mod in net.modules()
+         if isinstance(mod, (liteseg.StaticSame, torch.nn.BatchNorm2d))
+         or (isinstance(mod, torch.nn.Conv2d) and not isinstance(mod, torch.nn.ConvTranspose2d))]
+with torch.no_grad():
+    net(torch.zeros(1, 3, 32, 32))
+for h in hooks:
+    h.remove()
 assert len(order) == len(convs), (len(order), len(convs))
-# The BatchNorms in forward order: each convolution without a bias is followed by its own
-# (checked by the channel count below).
-bns = []
-hooks = [mod.register_forward_hook(lambda mod, i, o: bns.append(mod)) for mod in net.modules() if isinstance(mod, torch.nn.BatchNorm2d)]
-with torch.no_grad(): net(torch.zeros(1, 3, 32, 32))
-for h in hooks: h.remove()
 with torch.no_grad():
     for bn in bns:
         bn.weight.fill_(1.0); bn.bias.zero_(); bn.running_mean.zero_(); bn.running_var.fill_(1.0 - bn.eps)
@@ -64,11 +75,10 @@ h, w = struct.unpack("<II", b[:8])
 x = torch.tensor(np.frombuffer(b[8:8 + 12 * h * w], "<f4").reshape(1, 3, h, w).copy())
 with torch.no_grad():
     y = net(x)
-import onnxruntime as ort
-o = ort.InferenceSession(path, providers=["CPUExecutionProvider"]).run(None, {"image": x.numpy()})[0]
-p = torch.tensor(o).softmax(1)
+sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+assert sess.get_outputs()[0].name == liteseg.LOGITS_OUTPUT, "expected a model that ends at its scores"
+p = torch.tensor(sess.run(None, {"image": x.numpy()})[0]).softmax(1)
 print("PyTorch (rebuilt) against onnxruntime + softmax: largest difference", (p - y).abs().max().item())
 if len(sys.argv) > 3:
-    with open(sys.argv[3], "wb") as f:
-        f.write(struct.pack("<II", h, w)); f.write(x.numpy().astype("<f4").tobytes()); f.write(y.numpy().astype("<f4").tobytes())
+    liteseg.write_reference(sys.argv[3], x, y)
     print("wrote", sys.argv[3])

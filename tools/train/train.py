@@ -38,7 +38,7 @@ Writes:
   3*(H/s)*(W/s) probability floats);
 - `trunk-seg.metrics.json`: the figures for the model card.
 """
-import argparse, fcntl, filecmp, glob, json, os, random, shutil, struct, subprocess, tempfile, time
+import argparse, fcntl, filecmp, glob, json, os, random, shutil, subprocess, tempfile, time
 
 import numpy as np
 import torch
@@ -228,7 +228,7 @@ class Teacher:
             [self.session.run(None, {"image": x[None].numpy()})[0] for x in bx]))
         # A model whose output is `logits` (this trainer's since the full-resolution head)
         # leaves the softmax to its reader; one whose output is `classes` gives probabilities.
-        if self.session.get_outputs()[0].name != "logits":
+        if self.session.get_outputs()[0].name != liteseg.LOGITS_OUTPUT:
             return outs
         return outs.softmax(1) if outs.shape[1] > 1 else outs.sigmoid()
 
@@ -402,7 +402,7 @@ def main():
     # The graph ends at the scores (`logits`); vinepilot takes their softmax itself, which
     # costs tract far more inside the graph (docs/performance.md).
     torch.onnx.export(liteseg.Logits(model).eval(), torch.zeros(1, 3, SIZE, SIZE), onnx_path,
-                      input_names=["image"], output_names=["logits"], opset_version=17,
+                      input_names=["image"], output_names=[liteseg.LOGITS_OUTPUT], opset_version=17,
                       dynamic_axes=None, dynamo=False)
     # The export puts the module it is given back in the mode it had, and that reaches the
     # model: a wrapper left in training mode made the saved output below come from batch
@@ -412,10 +412,7 @@ def main():
     with torch.no_grad():
         x = xte[:1]
         y = model(x)
-    with open(os.path.join(a.out, "trunk-seg.reference.bin"), "wb") as f:
-        f.write(struct.pack("<II", SIZE, SIZE))
-        f.write(x.numpy().astype("<f4").tobytes())
-        f.write(y.numpy().astype("<f4").tobytes())
+    liteseg.write_reference(os.path.join(a.out, "trunk-seg.reference.bin"), x, y)
     out = {"params": sum(p.numel() for p in model.parameters()), "epochs": a.epochs, "kept_epoch": best_ep,
            "seed": a.seed, "lr": a.lr, "fit_on": a.fit_on, "teacher": os.path.basename(a.teacher) if a.teacher else None, "distil_weight": a.distil_weight,
            "cut": a.cut, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,

@@ -254,34 +254,26 @@ fn probabilities_or_error(out: &[f32], classes: usize) -> Result<(), String> {
 /// machine's AVX-512 Xeon, against under 1 ms for libm's; and libm gives the same bits
 /// everywhere.
 pub fn softmax_planes(v: &mut [f32], classes: usize) {
-    let plane = v.len() / classes.max(1);
     if classes <= 1 {
         for x in v.iter_mut() {
             *x = 1.0 / (1.0 + libm::expf(-*x));
         }
-    } else if classes == 3 {
-        let (a, rest) = v.split_at_mut(plane);
-        let (b, c) = rest.split_at_mut(plane);
-        for ((a, b), c) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
-            let m = a.max(*b).max(*c);
-            let (ea, eb, ec) = (libm::expf(*a - m), libm::expf(*b - m), libm::expf(*c - m));
-            let k = 1.0 / (ea + eb + ec);
-            (*a, *b, *c) = (ea * k, eb * k, ec * k);
+        return;
+    }
+    let plane = v.len() / classes;
+    for i in 0..plane {
+        let m = (0..classes)
+            .map(|c| v[c * plane + i])
+            .fold(f32::MIN, f32::max);
+        let mut sum = 0.0;
+        for c in 0..classes {
+            let e = libm::expf(v[c * plane + i] - m);
+            v[c * plane + i] = e;
+            sum += e;
         }
-    } else {
-        for i in 0..plane {
-            let m = (0..classes)
-                .map(|c| v[c * plane + i])
-                .fold(f32::MIN, f32::max);
-            let mut sum = 0.0;
-            for c in 0..classes {
-                let e = libm::expf(v[c * plane + i] - m);
-                v[c * plane + i] = e;
-                sum += e;
-            }
-            for c in 0..classes {
-                v[c * plane + i] /= sum;
-            }
+        let k = 1.0 / sum;
+        for c in 0..classes {
+            v[c * plane + i] *= k;
         }
     }
 }
