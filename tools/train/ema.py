@@ -1,0 +1,34 @@
+"""An exponential moving average of a model's weights (Polyak averaging; the "model EMA" of
+Tan & Le's EfficientNet training): after every optimiser step each floating-point entry of
+the state dict (weights and BatchNorm statistics) moves `1 - decay` of the way to the
+training model's, so the averaged network is a mean over roughly the last `1 / (1 - decay)`
+steps. It is the averaged network that is scored each epoch, kept and exported: on a small
+set it is less tied to the last batches than the training weights. No random draws, so a run
+stays reproducible.
+"""
+import copy
+
+import torch
+
+
+class Ema:
+    def __init__(self, model, decay):
+        if not 0.0 < decay < 1.0:
+            raise ValueError(f"the EMA decay is a fraction in (0, 1) (got {decay})")
+        self.decay = decay
+        self.steps = 0
+        self.model = copy.deepcopy(model).eval()
+        for p in self.model.parameters():
+            p.requires_grad_(False)
+
+    @torch.no_grad()
+    def update(self, model):
+        """One step. The first steps average less (decay (1 + n) / (10 + n) until that reaches
+        `decay`), so the start's random decoder does not linger."""
+        self.steps += 1
+        d = min(self.decay, (1.0 + self.steps) / (10.0 + self.steps))
+        for e, m in zip(self.model.state_dict().values(), model.state_dict().values()):
+            if e.dtype.is_floating_point:
+                e.mul_(d).add_(m.detach(), alpha=1.0 - d)
+            else:
+                e.copy_(m)
