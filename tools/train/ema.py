@@ -1,5 +1,5 @@
-"""An exponential moving average of a model's weights (Polyak averaging; the "model EMA" of
-Tan & Le's EfficientNet training): after every optimiser step each floating-point entry of
+"""An exponential moving average of a model's weights (the TensorFlow-style "model EMA"):
+after every optimiser step each floating-point entry of
 the state dict (weights and BatchNorm statistics) moves `1 - decay` of the way to the
 training model's, so the averaged network is a mean over roughly the last `1 / (1 - decay)`
 steps. It is the averaged network that is scored each epoch, kept and exported: on a small
@@ -27,8 +27,9 @@ class Ema:
         `decay`), so the start's random decoder does not linger."""
         self.steps += 1
         d = min(self.decay, (1.0 + self.steps) / (10.0 + self.steps))
-        for e, m in zip(self.model.state_dict().values(), model.state_dict().values()):
+        mine, theirs = self.model.state_dict(), model.state_dict()
+        for k, e in mine.items():
             if e.dtype.is_floating_point:
-                e.mul_(d).add_(m.detach(), alpha=1.0 - d)
+                e.mul_(d).add_(theirs[k].detach(), alpha=1.0 - d)
             else:
-                e.copy_(m)
+                e.copy_(theirs[k])

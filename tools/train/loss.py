@@ -2,8 +2,9 @@
 its mask for every image, the post probability against its mask for the rendered images (the
 only ones whose posts are labelled), and the per-pixel weights that say what a mistake costs.
 
-Not a paper step: the paper trained a detector (YOLO) on boxes; this is the segmentation that
-replaces it (docs/perception.md).
+The paper's grapevine identification (Sec. III-B) trained a Mask R-CNN instance segmenter on
+hand-annotated masks; this is the loss of the semantic segmenter that replaces it
+(docs/perception.md).
 """
 import numpy as np
 import torch
@@ -45,7 +46,12 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight, post_boost=None):
     t = F.avg_pool2d(y, k)  # targets at the output's resolution
     pt, pp = prob[:, 1], prob[:, 2]
     tt, tp = t[:, 0], t[:, 1]
-    pw = post_weight if post_boost is None else post_weight * F.avg_pool2d(post_boost[:, None], k)[:, 0]
+    if post_boost is None:
+        pw = post_weight
+    else:  # the mean boost of the post pixels of each output pixel (1 where there are none)
+        post = y[:, 1:2]
+        mean = F.avg_pool2d(post_boost[:, None] * post, k) / F.avg_pool2d(post, k).clamp_min(1e-6)
+        pw = post_weight * torch.where(tp > 0, mean[:, 0], 1.0)
     w = torch.where(tt > 0.5, pos_weight, torch.where(tp > 0.25, pw, 1.0))
     bce = F.binary_cross_entropy(pt.clamp(1e-6, 1 - 1e-6), tt, weight=w)
     dice = 1 - (2 * (pt * tt).sum() + 1) / (pt.sum() + tt.sum() + 1)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Make the ONNX fixtures for the "model that does not fit" tests (`targets/host/tests/detect.rs`).
+"""Make the ONNX fixtures for the "model that does not fit" tests (`targets/host/tests/detect.rs`
+and `yolo.rs`).
 
     pip install torch onnx                    # development only
     python3 tools/train/make_bad_models.py --out targets/host/tests/fixtures/bad-models

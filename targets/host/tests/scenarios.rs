@@ -2,8 +2,8 @@
 //! its key figures, losing no vine silently; the field scenarios (`long-row`, `slip`, `drift`)
 //! meet the bars of issue 12; the fault scenarios end stopped, report the fault, and lose no
 //! trunk silently; a report is byte-identical on one and on two threads; the rendered
-//! scenarios run the whole chain from pixels to waypoints, and field-row-rendered reaches every
-//! vine.
+//! scenarios run the whole chain from pixels to waypoints, and field-row-rendered and
+//! field-style-rendered reach every vine.
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 use vinepilot::report::Report;
@@ -178,12 +178,13 @@ fn the_paper_targets_hold() {
     assert_eq!(r["false-positives"].false_waypoints, 0);
 }
 
-/// field-row-rendered reaches every vine (issue 5); fog-rendered at least nine in ten. The
-/// false waypoints are held at the level reached (at most 3: trellis posts and shadows that
-/// the segmenter takes for trunks).
+/// field-row-rendered reaches every vine (issue 5), and so does the same row in the field
+/// style (field-style-rendered: gnarled trunks, posts of wood, concrete and steel);
+/// fog-rendered at least nine in ten. The false waypoints are held at the level reached (at
+/// most 3: trellis posts and shadows that the segmenter takes for trunks).
 #[test]
 fn the_rendered_scenarios_run_pixels_to_waypoints_and_field_row_reaches_every_vine() {
-    for name in ["field-row-rendered", "fog-rendered"] {
+    for name in ["field-row-rendered", "field-style-rendered", "fog-rendered"] {
         let s = Scenario::load(name).unwrap();
         let (report, _) = run(&spec(&s, 2)).unwrap();
         insta::assert_json_snapshot!(format!("scenario_{name}"), report.key_figures());
@@ -192,7 +193,7 @@ fn the_rendered_scenarios_run_pixels_to_waypoints_and_field_row_reaches_every_vi
             .as_ref()
             .expect("the render detector reports perception");
         assert!(p.frames > 100 && p.detections_on_vines > 0, "{name}: {p:?}");
-        let least = if name == "field-row-rendered" {
+        let least = if name != "fog-rendered" {
             report.vines_total
         } else {
             report.vines_total * 9 / 10

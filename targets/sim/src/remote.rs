@@ -17,7 +17,7 @@
 //! [`act`]: SimRobot::go_to
 
 use crate::pose::SimPose;
-use crate::render::{DepthModel, Image, Look, Renderer};
+use crate::render::{DepthModel, Image, Look, Renderer, Style};
 use crate::rendered::rendered_camera;
 use crate::rng::Rng;
 use crate::robot::RobotModel;
@@ -100,7 +100,11 @@ impl SimRobot {
         let walker = Walker::new(start, model, &mut rng);
         let cam = rendered_camera(&model, &scenario.camera);
         Ok(Self {
-            renderer: Renderer::new(&truth.things, seed),
+            renderer: Renderer::styled(
+                &truth.things,
+                seed,
+                &Style::of(scenario.camera.render_style),
+            ),
             look: Look {
                 fog_visibility_m: scenario.camera.fog_visibility_m,
                 texture_seed: seed,

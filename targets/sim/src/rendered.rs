@@ -12,7 +12,7 @@
 //! each detection was (for the map and the false-positive count on posts).
 
 use crate::detector::{Detector, Frame};
-use crate::render::{DepthModel, Look, Renderer, scaled};
+use crate::render::{DepthModel, Look, Renderer, Style, scaled};
 use crate::rng::Rng;
 use crate::robot::RobotModel;
 use crate::scenario::{Camera, ObjectKind};
@@ -144,7 +144,7 @@ impl<'a> Rendered<'a> {
             depth_cfg,
             mount: model.mount(),
             cam,
-            renderer: Renderer::new(&truth.things, seed),
+            renderer: Renderer::styled(&truth.things, seed, &Style::of(camera.render_style)),
             detector,
             look: Look {
                 fog_visibility_m: camera.fog_visibility_m,

@@ -6,7 +6,8 @@
 //! width, height in input pixels, `nc` class scores after the sigmoid, 32 mask coefficients) and
 //! `output1 [1, 32, H/4, W/4]` (mask prototypes). There is no NMS inside: [`decode`] (`nms.rs`)
 //! does what Ultralytics does after the network. This module loads the export, letterboxes the
-//! frame and runs it.
+//! frame and runs it: an instance segmenter in place of the paper's Mask R-CNN (grapevine
+//! identification, Sec. III-B).
 //!
 //! Static exports are loaded as they are. A dynamic export (`dynamic=True`) is loaded with
 //! `with_ignore_value_info(true)` and run at a concrete size (sides multiples of 32).

@@ -1,10 +1,13 @@
 //! Decoding a YOLOv8-seg export's raw outputs, as Ultralytics' `non_max_suppression` and
-//! `process_mask` do: keep the anchors whose best allowed class scores at least `conf`, sort by
-//! score, suppress per class at IoU > `iou`, keep at most `max_det`, and make each mask as
-//! `coefficients · prototypes > 0` cropped to the box. Pure arithmetic on the output tensors
-//! (no tract); `targets/host/tests/yolo.rs` checks it against Ultralytics' own decoding of
-//! onnxruntime's output. The paper's detector was a YOLO network: this turns such a network's
-//! output into the trunk instances of the detection step.
+//! `process_mask` do: keep the anchors whose best class scores above `conf`, sort by score,
+//! suppress per class at IoU > `iou`, keep at most `max_det`, and make each mask as
+//! `coefficients · prototypes > 0` cropped to the box. One difference: with a class filter
+//! (`YoloParams::classes`), the best class is taken among the allowed ones, where Ultralytics
+//! takes it over all classes and then drops anchors of the others. Pure arithmetic on the
+//! output tensors (no tract); `targets/host/tests/yolo.rs` checks it against Ultralytics' own
+//! decoding of onnxruntime's output. The paper's grapevine identification (Sec. III-B) ran a
+//! Mask R-CNN (Detectron2); a YOLOv8-seg export stands in for that instance segmenter, and
+//! this turns its output into trunk instances.
 
 /// Decoding thresholds.
 #[derive(Clone, Debug, PartialEq)]

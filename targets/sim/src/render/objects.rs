@@ -11,7 +11,7 @@
 //! posts that stay straight.
 
 use super::{Class, Prim, Shape, Strand, hash};
-use crate::scenario::ObjectKind;
+use crate::scenario::{ObjectKind, RenderStyle};
 use crate::world::Thing;
 
 /// How the vineyard is grown and trained (per world; the light is in [`super::Look`]).
@@ -42,6 +42,21 @@ impl Default for Style {
             canes: false,
             varied_posts: false,
             gnarl: 0.0,
+        }
+    }
+}
+
+impl Style {
+    /// The style a scenario's `render_style` names (`docs/scenarios.md`).
+    pub fn of(kind: RenderStyle) -> Self {
+        match kind {
+            RenderStyle::Lab => Self::default(),
+            RenderStyle::Field => Self {
+                canes: true,
+                varied_posts: true,
+                gnarl: 0.6,
+                ..Self::default()
+            },
         }
     }
 }

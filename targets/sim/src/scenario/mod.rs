@@ -12,7 +12,9 @@ pub mod limits;
 mod parts;
 
 pub use faults::{Fault, FaultKind, ObservationFaults, PoseFaults, SensorFaults};
-pub use parts::{Camera, DetectorKind, Object, ObjectKind, Odometry, RobotKind, Task, World};
+pub use parts::{
+    Camera, DetectorKind, Object, ObjectKind, Odometry, RenderStyle, RobotKind, Task, World,
+};
 
 use check::{one_u32, schema_1};
 use serde::{Deserialize, Serialize};
@@ -37,6 +39,10 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     (
         "fog-rendered",
         include_str!("../../scenarios/fog-rendered.toml"),
+    ),
+    (
+        "field-style-rendered",
+        include_str!("../../scenarios/field-style-rendered.toml"),
     ),
     (
         "false-positives",

@@ -111,6 +111,27 @@ pub enum DetectorKind {
     Render,
 }
 
+/// How the `render` detector's world looks (`docs/scenarios.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RenderStyle {
+    /// The lab's vineyard: straight leaning trunks, the two lab post kinds, a sparse leaf
+    /// ellipsoid over each vine.
+    #[default]
+    Lab,
+    /// The field scenes' trunks and posts (`render-scenes --kind field`): gnarled trunks
+    /// (gnarl 0.6), cordons and canes, and posts of wood, concrete and steel, 36–130 mm wide;
+    /// no summer canopy, so that trunks stay in view as in the lab style.
+    Field,
+}
+
+impl RenderStyle {
+    /// True for the default (kept out of serialised scenarios, so they read as before).
+    pub fn is_lab(&self) -> bool {
+        *self == RenderStyle::Lab
+    }
+}
+
 /// The camera and trunk detector.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -151,6 +172,9 @@ pub struct Camera {
     /// Background false detections per frame (mean), at random places in view.
     #[serde(deserialize_with = "limits::per_frame")]
     pub false_positives_per_frame: f64,
+    /// `render` detector: how the rendered world looks, `lab` (default) or `field`.
+    #[serde(skip_serializing_if = "RenderStyle::is_lab")]
+    pub render_style: RenderStyle,
     /// Fog visibility, metres (0 = clear). The oracle sees a trunk at range z with probability
     /// exp(−z / visibility); the renderer fades colours by exp(−d / visibility) and loses depth
     /// returns with it.
@@ -172,6 +196,7 @@ impl Default for Camera {
             miss_prob: 0.1,
             post_detect_prob: 0.5,
             false_positives_per_frame: 0.1,
+            render_style: RenderStyle::Lab,
             fog_visibility_m: 0.0,
         }
     }
