@@ -14,7 +14,6 @@ SIZE = 128
 TRAIN_SEED, SELECT_SEED, HELDOUT_SEED, SPARSE_SEED = 11, 12, 9001, 13
 
 
-
 def read_masks(stem, size=None):
     """(trunk, post) 0/1 float masks of `stem`; post is None where the set has no post mask."""
     def one(path):

@@ -15,7 +15,7 @@ stride 16 (`--cut 8`: blocks 0-4), with a light U-Net decoder to stride 4 whose 
 summer canopies with gaps, cordons and canes, gnarled trunks beside straight posts of wood,
 concrete and steel, grass and soils, hard light, fog; seed 11, and seed 13's rows that lost
 most of their vines, `--sparse-count` 500; made on first use with `cargo run`, and drawn again
-when the renderer or the arguments change: `render_scenes`). The epoch kept is the one with the best mean of the trunk IoU on
+when the renderer or the arguments change: `data.render_scenes`). The epoch kept is the one with the best mean of the trunk IoU on
 the real `valid` split and on a rendered selection set (seed 12), less half the selection
 set's share of post pixels called trunk. The rendered held-out set (seed 9001) and the real
 `test` split are only scored, never trained or selected on.
@@ -43,6 +43,7 @@ import argparse, json, os, random, time
 import numpy as np
 import torch
 import torch.nn.functional as F
+
 import augment
 import liteseg
 from data import (HELDOUT_SEED, SELECT_SEED, SIZE, SPARSE_SEED, TRAIN_SEED, load_real,
@@ -148,8 +149,8 @@ def main():
     ap.add_argument("--ema", type=float, default=0.0,
                     help="score, keep and export an exponential moving average of the weights with "
                          "this decay per optimiser step (batch of 16), in [0, 1): it averages about "
-                         "1 / (1 - decay) steps, 0.997 about 330 steps or 14 epochs (0: the training "
-                         "weights themselves; ema.py)")
+                         "1 / (1 - decay) steps, 0.997 about 330 steps or 14 epochs, after a warm-up "
+                         "(0: the training weights themselves; ema.py)")
     ap.add_argument("--small-post-px", type=int, default=0,
                     help="a post piece (8-connected) smaller than this many pixels of a 128x128 crop "
                          "weighs post_weight x min(%g, sqrt(px / area)) as not-trunk, 0..16384 "

@@ -183,7 +183,7 @@ fn the_paper_targets_hold() {
 /// fog-rendered at least nine in ten. The false waypoints are held at the level reached (at
 /// most 3: trellis posts and shadows that the segmenter takes for trunks).
 #[test]
-fn the_rendered_scenarios_run_pixels_to_waypoints_and_field_row_reaches_every_vine() {
+fn the_rendered_scenarios_run_pixels_to_waypoints_and_the_clear_rows_reach_every_vine() {
     for name in ["field-row-rendered", "field-style-rendered", "fog-rendered"] {
         let s = Scenario::load(name).unwrap();
         let (report, _) = run(&spec(&s, 2)).unwrap();

@@ -25,11 +25,13 @@ enum ScenariosAction {
 pub fn run(a: &ScenariosArgs) -> Result<(), CliError> {
     match &a.action {
         None => {
+            let width = scenario::BUILT_IN.iter().map(|(n, _)| n.len()).max();
+            let width = width.unwrap_or(0);
             for (name, text) in scenario::BUILT_IN {
                 let d = scenario::Scenario::parse(text, name)
                     .map(|s| s.description)
                     .unwrap_or_default();
-                crate::say!("{name:<16} {d}");
+                crate::say!("{name:<width$} {d}");
             }
             Ok(())
         }

@@ -12,7 +12,7 @@
 /// Decoding thresholds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct YoloParams {
-    /// Minimum class score, 0–1.
+    /// Class scores above this are kept, 0–1.
     pub conf: f32,
     /// IoU above which the lower-scored box of the same class is suppressed, 0–1.
     pub iou: f32,

@@ -370,6 +370,12 @@ mod tests {
             Scenario::parse("schema = 1\nname = \"x\"\nrobot = \"spot\"\n", "r.toml").unwrap_err();
         assert_eq!((e.line, e.column), (3, 9), "{e}");
         assert!(!e.to_string().contains('\n'), "one line: {e}");
+        let style =
+            "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\nrender_style = \"fild\"\n";
+        let e = Scenario::parse(style, "t.toml").unwrap_err();
+        assert_eq!((e.line, e.column), (5, 16), "{e}");
+        assert!(e.message.contains("`lab` or `field`"), "{e}");
+        assert!(!e.to_string().contains('\n'), "one line: {e}");
     }
 
     #[test]
