@@ -15,6 +15,7 @@ no shape arithmetic and no separate pad operators.
 """
 import struct
 
+import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
@@ -120,8 +121,8 @@ class LiteSeg(nn.Module):
 
     def forward(self, x):
         # The probabilities, for training (the export, `Logits`, ends before them). Written out
-        # rather than an ONNX Softmax, which tract ran over the channel axis of an NCHW map far
-        # slower (192x144, output at stride 2: 10.3 ms against 1.5 ms; docs/performance.md).
+        # as when they were the exported output (an ONNX Softmax ran far slower in tract:
+        # docs/performance.md), so that the training command keeps its bits.
         y = self.forward_logits(x)
         e = torch.exp(y - y.max(1, keepdim=True)[0])
         return e / e.sum(1, keepdim=True)
@@ -130,6 +131,14 @@ class LiteSeg(nn.Module):
 LOGITS_OUTPUT = "logits"
 """The ONNX output name of an exported graph that ends at the scores (vinepilot's
 `onnx::LOGITS_OUTPUT`): its reader takes the softmax."""
+
+
+def read_reference_input(path):
+    """The input `x` [1, 3, H, W] of a reference file that `write_reference` wrote."""
+    with open(path, "rb") as f:
+        b = f.read()
+    h, w = struct.unpack("<II", b[:8])
+    return torch.tensor(np.frombuffer(b[8:8 + 12 * h * w], "<f4").reshape(1, 3, h, w).copy())
 
 
 def write_reference(path, x, probs):

@@ -20,10 +20,8 @@ def post_size_weights(posts, small_area_px):
     piece (8-connected, within the crop) of area A < `small_area_px` pixels gets
     sqrt(small_area_px / A), capped at SMALL_POST_MAX_BOOST; every other pixel 1. A far post
     is a few pixels wide and so adds little to a loss summed over pixels, though it makes a
-    false waypoint as surely as a near one. `small_area_px` 0 gives all ones."""
+    false waypoint as surely as a near one. `small_area_px` > 0."""
     out = torch.ones_like(posts)
-    if small_area_px <= 0:
-        return out
     for i, m in enumerate(posts.numpy() > 0.5):
         lab, n = ndimage.label(m, structure=np.ones((3, 3)))
         if n == 0:
@@ -35,10 +33,10 @@ def post_size_weights(posts, small_area_px):
     return out
 
 
-def loss_fn(prob, y, labelled, pos_weight, post_weight, post_boost=None):
+def loss_fn(prob, y, labelled, pos_weight, post_weight, small_post_px=0):
     """Weighted BCE + Dice on the trunk probability for every image (a labelled post pixel
-    weighs `post_weight` as not-trunk, times its `post_boost` factor [B, H, W] at the masks'
-    resolution if given: posts look like trunks, and the cost of taking one for a trunk is a
+    weighs `post_weight` as not-trunk, times its `post_size_weights` factor if
+    `small_post_px` > 0: posts look like trunks, and the cost of taking one for a trunk is a
     false waypoint); BCE on the post probability for the images whose posts are labelled
     (rendered ones)."""
     k = y.shape[-1] // prob.shape[-1]
@@ -46,11 +44,12 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight, post_boost=None):
     t = F.avg_pool2d(y, k)  # targets at the output's resolution
     pt, pp = prob[:, 1], prob[:, 2]
     tt, tp = t[:, 0], t[:, 1]
-    if post_boost is None:
+    if small_post_px <= 0:
         pw = post_weight
     else:  # the mean boost of the post pixels of each output pixel (1 where there are none)
         post = y[:, 1:2]
-        mean = F.avg_pool2d(post_boost[:, None] * post, k) / F.avg_pool2d(post, k).clamp_min(1e-6)
+        boost = post_size_weights(y[:, 1], small_post_px)[:, None]
+        mean = F.avg_pool2d(boost * post, k) / F.avg_pool2d(post, k).clamp_min(1e-6)
         pw = post_weight * torch.where(tp > 0, mean[:, 0], 1.0)
     w = torch.where(tt > 0.5, pos_weight, torch.where(tp > 0.25, pw, 1.0))
     bce = F.binary_cross_entropy(pt.clamp(1e-6, 1 - 1e-6), tt, weight=w)

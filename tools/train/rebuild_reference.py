@@ -14,9 +14,8 @@ mode (batch statistics; `train.py` now calls `eval()` after the export), while i
 evaluation network. This tool made the shipped `trunk-seg.reference.bin` again from the model
 itself, without a second 85-minute training. Development only, like the trainer.
 """
-import os, struct, sys
+import os, sys
 
-import numpy as np
 import onnx
 import onnxruntime as ort
 import torch
@@ -70,9 +69,7 @@ with torch.no_grad():
     assert bi == len(bns), (bi, len(bns))
     net.up8.up.weight.copy_(init["model.up8.up.weight"]); net.up16.up.weight.copy_(init["model.up16.up.weight"])
     net.mean.copy_(init["model.mean"]); net.std.copy_(init["model.std"])
-b = open(ref, "rb").read()
-h, w = struct.unpack("<II", b[:8])
-x = torch.tensor(np.frombuffer(b[8:8 + 12 * h * w], "<f4").reshape(1, 3, h, w).copy())
+x = liteseg.read_reference_input(ref)
 with torch.no_grad():
     y = net(x)
 sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])

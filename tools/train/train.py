@@ -49,7 +49,7 @@ import liteseg
 from data import (HELDOUT_SEED, SELECT_SEED, SIZE, SPARSE_SEED, TRAIN_SEED, load_real,
                   load_rendered, render_scenes)
 from ema import Ema
-from loss import SMALL_POST_MAX_BOOST, loss_fn, post_size_weights
+from loss import SMALL_POST_MAX_BOOST, loss_fn
 
 
 def seed_everything(seed, threads):
@@ -229,8 +229,7 @@ def main():
             by = torch.stack([b[1] for b in batch])
             labelled = torch.tensor([b[2] for b in batch])
             prob = model(bx)
-            boost = post_size_weights(by[:, 1], a.small_post_px) if a.small_post_px else None
-            loss = loss_fn(prob, by, labelled, pos_weight, a.post_weight, boost)
+            loss = loss_fn(prob, by, labelled, pos_weight, a.post_weight, a.small_post_px)
             if teacher is not None:
                 soft = teacher(bx).clamp_min(1e-6)
                 kl = (soft * (soft.log() - prob.clamp_min(1e-6).log())).sum(1).mean()

@@ -32,7 +32,7 @@ fn softmax_planes_takes_each_pixels_softmax_over_the_channel_planes() {
             assert!((v[c * 4 + i] - want[c]).abs() < 1e-6, "pixel {i} class {c}");
         }
     }
-    // Four and two channels take the general path, one channel the sigmoid.
+    // Four and two channels the same way, one channel the sigmoid.
     let mut four = vec![1.0f32, 0.0, 2.0, 0.0, 3.0, 0.0, 4.0, 0.0];
     softmax_planes(&mut four, 4);
     let want = naive(&[1.0, 2.0, 3.0, 4.0]);
