@@ -227,6 +227,26 @@ fn without_slips_every_vine_is_visited_on_its_goal() {
     assert!(worst < 0.02, "worst goal {worst} m");
 }
 
+/// proptest's counter-example (kept in `slips.proptest-regressions` too): a 0.64 m slip whose
+/// second frame lands about `gate_m` from the trunks, half of it inside the gate. Before the
+/// fix the track branch took that frame, found too few anchor pairs to fit and gave up; the
+/// misses became a copy of the row 0.35 m beside it, the correction locked onto the copy, and
+/// the row line fitted across both skipped two vines as passed: `RowComplete` with 28 of 30.
+#[test]
+fn a_slip_that_ends_near_the_gate_is_recovered_not_copied() {
+    let s = Slip {
+        at_step: 393,
+        dx: 0.235_170_45,
+        dy: 0.594_584_05,
+        dyaw: -0.006_540_805,
+    };
+    let r = run(&[s], 18_025_624_150_877_105_128);
+    assert_eq!(r.end, StateId::RowComplete);
+    assert_eq!(r.visited, VINES);
+    let worst = r.errors.iter().copied().fold(0.0, f32::max);
+    assert!(worst <= 0.05, "a settled goal {worst} m off its vine");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: std::env::var("SLIP_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(48), ..ProptestConfig::default() })]
 

@@ -19,8 +19,9 @@
 //!    not applied; trimmed of outliers, see `fit.rs`) gives the frame's correction. It is applied
 //!    whole when it stands out of the noise (four standard errors and `track_min_m`), else by
 //!    the share `gain`: the noise of single frames averages out, drift and slips are followed.
-//! 2. **Recover.** Otherwise, when enough observations have a trunk within `search_m`, the
-//!    odometry slipped further than the gate: the offset (up to `search_m`) that aligns the
+//! 2. **Recover.** Otherwise (most of the frame misses the table, or `min_inliers` of it do
+//!    and the track fit is refused for want of anchor pairs), when enough observations have a
+//!    trunk within `search_m`, the odometry slipped further than the gate: the offset (up to `search_m`) that aligns the
 //!    most observations with the table is searched, ties going to the shortest (the odometry
 //!    is the prior), and the fit on its associations is applied whole.
 //!
@@ -224,16 +225,24 @@ impl Correction {
         // The frame is explained where it stands (by confirmed trunks, or by tentative ones just
         // come into view): track. Otherwise most of it misses the table: the odometry slipped.
         if 2 * here.explained >= near {
-            let Some(f) = fit::robust_fit(&here.pairs, cfg) else {
+            if let Some(f) = fit::robust_fit(&here.pairs, cfg) {
+                let (shift, turn) = f.gains(cfg.gain, cfg.track_min_m);
+                self.apply(&f.partial(shift, turn));
+                self.stats.tracked = self.stats.tracked.saturating_add(1);
+                return Outcome::Tracked {
+                    inliers: f.inliers,
+                    shift_m: shift * f.shift_m(),
+                };
+            }
+            // Too few anchor pairs to fit. With few misses that is a frame of trunks still
+            // tentative (fog, the row's start): nothing to say. With `min_inliers` misses or
+            // more it is a slip of about `gate_m`, half the frame just inside the gate (of
+            // tentative trunks, or by noise) and half just outside: search. Left, the misses
+            // would become trunks that explain the next slipped frames where they stand until
+            // they were anchors themselves, a copy of the row beside it.
+            if near - here.explained < cfg.min_inliers {
                 return Outcome::TooFew;
-            };
-            let (shift, turn) = f.gains(cfg.gain, cfg.track_min_m);
-            self.apply(&f.partial(shift, turn));
-            self.stats.tracked = self.stats.tracked.saturating_add(1);
-            return Outcome::Tracked {
-                inliers: f.inliers,
-                shift_m: shift * f.shift_m(),
-            };
+            }
         }
         if near < cfg.min_inliers {
             return Outcome::TooFew;

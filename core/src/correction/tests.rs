@@ -161,6 +161,33 @@ fn a_sideways_slip_beyond_the_gate_is_recovered_in_one_frame() {
 }
 
 #[test]
+fn a_slip_of_about_the_gate_that_tentative_trunks_half_explain_is_searched() {
+    // 0.3 m sideways: every observation misses its anchor. The frame before, half slipped,
+    // left tentative trunks where the far half of this frame falls, so half of it is
+    // explained where it stands, by trunks that anchor nothing: there is no fit to track on,
+    // and six misses say the odometry slipped. Search, and recover.
+    let e = Rigid2::new(0.0, 0.3, 0.0);
+    let robot = Pose2::new(1.0, 0.0, 0.0);
+    let (batch, odom) = frame(robot, &e);
+    let mut t = table();
+    for o in batch.iter().filter(|o| o.position.x >= 4.5) {
+        t.observe(o).unwrap();
+    }
+    let mut c = Correction::new();
+    let out = c.update(&batch, &t, odom, &cl(), &cfg());
+    assert!(matches!(out, Outcome::Recovered { .. }), "{out:?}");
+    let r = residual(&c, &e, robot);
+    assert!(r < 0.01, "residual {r} m");
+    // With the misses under `min_inliers`, the same frame is one of trunks still tentative.
+    let few = CorrectionConfig {
+        min_inliers: 7,
+        ..cfg()
+    };
+    let mut c = Correction::new();
+    assert_eq!(c.update(&batch, &t, odom, &cl(), &few), Outcome::TooFew);
+}
+
+#[test]
 fn along_the_row_a_slip_is_known_modulo_the_spacing_and_the_prior_decides() {
     let t = table();
     let robot = Pose2::new(1.0, 0.0, 0.0);

@@ -4,7 +4,7 @@
 //! - `cargo xtask ci`: everything CI checks, in order: format, the import check, clippy
 //!   `-D warnings` on all targets (as the compiler of the release test build, so the README's
 //!   two commands share one build of tract), rustdoc `-D warnings` of the no_std crates, the
-//!   workspace tests (release), the
+//!   workspace tests (release; every proptest from one fixed seed, [`PROPTEST_SEED`]), the
 //!   `thumbv7em-none-eabihf` builds of core and hal with and without defmt (plus clippy of the
 //!   defmt build and of the firmware image), `cargo xtask qemu`, `cargo xtask size`, the Python
 //!   readers (a virtual environment in `target/py-readers` with the `mcap` package and its ROS 2
@@ -111,6 +111,23 @@ fn py_python() -> String {
 fn owned(env: &[(&'static str, &str)]) -> Vec<(&'static str, String)> {
     env.iter().map(|&(k, v)| (k, v.to_string())).collect()
 }
+/// The seed of every proptest in CI's test step, unless `PROPTEST_RNG_SEED` is set: CI draws
+/// the same cases on every run, so a run that passes passes again, and a case found once stays
+/// in its `*.proptest-regressions` file. A fresh seed explores, for example
+/// `PROPTEST_RNG_SEED=$RANDOM cargo xtask ci`, or `SLIP_CASES=20000 cargo test --release -p
+/// vinepilot-core --test slips` (the random seed of a plain `cargo test`).
+const PROPTEST_SEED: &str = "20261218";
+
+/// The test step's environment: clippy as the compiler (one build, see `firmware::CLIPPY_ENV`)
+/// and the proptest seed ([`PROPTEST_SEED`]).
+fn test_env() -> Vec<(&'static str, String)> {
+    let mut env = owned(firmware::CLIPPY_ENV);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        env.push(("PROPTEST_RNG_SEED", PROPTEST_SEED.to_string()));
+    }
+    env
+}
+
 /// The MCAPs the test step's bag tests write under target/tmp, read back in Python.
 const READER_FILES: &[&str] = &[
     "bag-round-trip/run.mcap",
@@ -164,7 +181,7 @@ fn ci_steps() -> Vec<Step> {
             )
         },
         Step {
-            env: owned(firmware::CLIPPY_ENV),
+            env: test_env(),
             ..step("test", &[])
         }
         .with_args(firmware::TEST_ARGS, &[]),
