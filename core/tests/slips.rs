@@ -227,7 +227,8 @@ fn without_slips_every_vine_is_visited_on_its_goal() {
     assert!(worst < 0.02, "worst goal {worst} m");
 }
 
-/// proptest's counter-example (kept in `slips.proptest-regressions` too): a 0.64 m slip whose
+/// proptest's counter-example, shrunk (`slips.proptest-regressions` keeps the seed of the case
+/// it shrank from, which failed the same way): a 0.64 m slip whose
 /// second frame lands about `gate_m` from the trunks, half of it inside the gate. Before the
 /// fix the track branch took that frame, found too few anchor pairs to fit and gave up; the
 /// misses became a copy of the row 0.35 m beside it, the correction locked onto the copy, and

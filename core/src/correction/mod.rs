@@ -19,11 +19,14 @@
 //!    not applied; trimmed of outliers, see `fit.rs`) gives the frame's correction. It is applied
 //!    whole when it stands out of the noise (four standard errors and `track_min_m`), else by
 //!    the share `gain`: the noise of single frames averages out, drift and slips are followed.
-//! 2. **Recover.** Otherwise (most of the frame misses the table, or `min_inliers` of it do
-//!    and the track fit is refused for want of anchor pairs), when enough observations have a
-//!    trunk within `search_m`, the odometry slipped further than the gate: the offset (up to `search_m`) that aligns the
-//!    most observations with the table is searched, ties going to the shortest (the odometry
-//!    is the prior), and the fit on its associations is applied whole.
+//! 2. **Recover.** Otherwise, when enough observations have a trunk within `search_m`, the
+//!    odometry slipped as far as the gate or further: the offset (up to `search_m`) that
+//!    aligns the most observations with the table is searched, ties going to the shortest (the
+//!    odometry is the prior), and the fit on its associations is applied whole. "Otherwise" is
+//!    most of the frame missing the table (a *miss*: a trunk within `search_m`, none within
+//!    `gate_m`), or a frame explained where it stands whose track fit is refused (too few
+//!    anchor pairs, or too few of them inliers) with at least `min_inliers` misses: a slip of
+//!    about `gate_m`, half the frame just inside the gate and half just outside.
 //!
 //! **What is observable.** Across the row, the shift is observable from any trunk. The turn is
 //! observable from trunks spread along the row (`yaw_spread_m`). Along the row, a row is
@@ -53,7 +56,9 @@ use fit::{Sample, Samples, Trunks};
 pub enum Outcome {
     /// The correction is off (the paper's method).
     Off,
-    /// Too few observations near confirmed trunks to say anything.
+    /// Too few observations near confirmed trunks to say anything, or a frame explained where
+    /// it stands (by trunks still tentative) whose fit was refused, with fewer than
+    /// `min_inliers` misses.
     TooFew,
     /// The frame tracked: a share `gain` of its fit was applied.
     Tracked {
@@ -234,13 +239,15 @@ impl Correction {
                     shift_m: shift * f.shift_m(),
                 };
             }
-            // Too few anchor pairs to fit. With few misses that is a frame of trunks still
-            // tentative (fog, the row's start): nothing to say. With `min_inliers` misses or
-            // more it is a slip of about `gate_m`, half the frame just inside the gate (of
-            // tentative trunks, or by noise) and half just outside: search. Left, the misses
-            // would become trunks that explain the next slipped frames where they stand until
-            // they were anchors themselves, a copy of the row beside it.
-            if near - here.explained < cfg.min_inliers {
+            // The fit is refused (too few anchor pairs, or too few of them inliers). With few
+            // misses that is a frame of trunks still tentative (fog, the row's start): nothing
+            // to say. With at least `min_inliers` misses it is a slip of about `gate_m`, half
+            // the frame just inside the gate (of tentative trunks, or by noise) and half just
+            // outside: search. Left, the misses would become trunks that explain the next
+            // slipped frames where they stand until they were anchors themselves, a copy of the
+            // row beside it. (`explained <= near` while `gate_m <= search_m`; saturating for a
+            // config that was not validated.)
+            if near.saturating_sub(here.explained) < cfg.min_inliers {
                 return Outcome::TooFew;
             }
         }

@@ -173,18 +173,27 @@ fn a_slip_of_about_the_gate_that_tentative_trunks_half_explain_is_searched() {
     for o in batch.iter().filter(|o| o.position.x >= 4.5) {
         t.observe(o).unwrap();
     }
+    // Six copies of their own, beside the 28 trunks (0.3 m is beyond the cluster's gate).
+    assert_eq!(t.len(), 34);
     let mut c = Correction::new();
     let out = c.update(&batch, &t, odom, &cl(), &cfg());
     assert!(matches!(out, Outcome::Recovered { .. }), "{out:?}");
     let r = residual(&c, &e, robot);
     assert!(r < 0.01, "residual {r} m");
-    // With the misses under `min_inliers`, the same frame is one of trunks still tentative.
-    let few = CorrectionConfig {
-        min_inliers: 7,
-        ..cfg()
-    };
-    let mut c = Correction::new();
-    assert_eq!(c.update(&batch, &t, odom, &cl(), &few), Outcome::TooFew);
+    // Six misses: searched at `min_inliers` 6; under it (7), the same frame is one of trunks
+    // still tentative, and no search runs.
+    for (least, searched) in [(6, true), (7, false)] {
+        let k = CorrectionConfig {
+            min_inliers: least,
+            ..cfg()
+        };
+        let mut c = Correction::new();
+        let out = c.update(&batch, &t, odom, &cl(), &k);
+        assert_eq!(c.stats().searched > 0, searched, "{least}: {out:?}");
+        if !searched {
+            assert_eq!(out, Outcome::TooFew);
+        }
+    }
 }
 
 #[test]

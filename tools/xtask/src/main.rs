@@ -231,7 +231,7 @@ fn ci_steps() -> Vec<Step> {
         // (the Cyclone DDS interop test uses its python).
         Step {
             program: Some("tests/netns/run".into()),
-            env: owned(firmware::CLIPPY_ENV)
+            env: test_env()
                 .into_iter()
                 .chain([("VINEPILOT_PY", py_python())])
                 .collect(),
