@@ -228,11 +228,11 @@ fn without_slips_every_vine_is_visited_on_its_goal() {
 }
 
 /// proptest's counter-example, shrunk (`slips.proptest-regressions` keeps the seed of the case
-/// it shrank from, which failed the same way): a 0.64 m slip whose
-/// second frame lands about `gate_m` from the trunks, half of it inside the gate. Before the
-/// fix the track branch took that frame, found too few anchor pairs to fit and gave up; the
-/// misses became a copy of the row 0.35 m beside it, the correction locked onto the copy, and
-/// the row line fitted across both skipped two vines as passed: `RowComplete` with 28 of 30.
+/// it shrank from, which failed too): a 0.64 m slip whose second frame lands about `gate_m`
+/// from the trunks, half of it inside the gate. Before the fix the track branch took that
+/// frame, found too few anchor pairs to fit and gave up; the misses became a copy of the row
+/// 0.35 m beside it, the correction locked onto the copy, and the row line fitted across both
+/// skipped two vines as passed: `RowComplete` with 28 of 30.
 #[test]
 fn a_slip_that_ends_near_the_gate_is_recovered_not_copied() {
     let s = Slip {

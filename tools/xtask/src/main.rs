@@ -112,8 +112,9 @@ fn owned(env: &[(&'static str, &str)]) -> Vec<(&'static str, String)> {
     env.iter().map(|&(k, v)| (k, v.to_string())).collect()
 }
 /// The seed of every proptest in CI's test step, unless `PROPTEST_RNG_SEED` is set: CI draws
-/// the same cases on every run, so a run that passes passes again, and a case found once stays
-/// in its `*.proptest-regressions` file. A fresh seed explores, for example
+/// the same cases on every run, so a random case cannot fail a run that changed nothing it
+/// tests. A failing case is written to its `*.proptest-regressions` file, which is committed
+/// with the fix. A fresh seed explores, for example
 /// `PROPTEST_RNG_SEED=$RANDOM cargo xtask ci`, or `SLIP_CASES=20000 cargo test --release -p
 /// vinepilot-core --test slips` (the random seed of a plain `cargo test`).
 const PROPTEST_SEED: &str = "20261218";
