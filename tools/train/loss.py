@@ -46,11 +46,9 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight, small_post_px=0):
     tt, tp = t[:, 0], t[:, 1]
     if small_post_px <= 0:
         pw = post_weight
-    else:  # the mean boost of the post pixels of each output pixel (1 where there are none)
-        post = y[:, 1:2]
-        boost = post_size_weights(y[:, 1], small_post_px)[:, None]
-        mean = F.avg_pool2d(boost * post, k) / F.avg_pool2d(post, k).clamp_min(1e-6)
-        pw = post_weight * torch.where(tp > 0, mean[:, 0], 1.0)
+    else:  # the mean boost of the post pixels of each output pixel (read where tp > 0.25)
+        boost = post_size_weights(y[:, 1], small_post_px)
+        pw = post_weight * F.avg_pool2d((boost * y[:, 1])[:, None], k)[:, 0] / tp.clamp_min(1e-6)
     w = torch.where(tt > 0.5, pos_weight, torch.where(tp > 0.25, pw, 1.0))
     bce = F.binary_cross_entropy(pt.clamp(1e-6, 1 - 1e-6), tt, weight=w)
     dice = 1 - (2 * (pt * tt).sum() + 1) / (pt.sum() + tt.sum() + 1)
@@ -58,6 +56,6 @@ def loss_fn(prob, y, labelled, pos_weight, post_weight, small_post_px=0):
     if labelled.any():
         m = labelled.float()[:, None, None]
         wp = torch.where(tp > 0.5, 3.0, 1.0) * m
-        post = F.binary_cross_entropy(pp.clamp(1e-6, 1 - 1e-6), tp, weight=wp, reduction="sum")
-        loss = loss + post / m.expand_as(tp).sum().clamp_min(1)
+        post_bce = F.binary_cross_entropy(pp.clamp(1e-6, 1 - 1e-6), tp, weight=wp, reduction="sum")
+        loss = loss + post_bce / m.expand_as(tp).sum().clamp_min(1)
     return loss

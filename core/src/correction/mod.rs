@@ -239,14 +239,10 @@ impl Correction {
                     shift_m: shift * f.shift_m(),
                 };
             }
-            // The fit is refused (too few anchor pairs, or too few of them inliers). With few
-            // misses that is a frame of trunks still tentative (fog, the row's start): nothing
-            // to say. With at least `min_inliers` misses it is a slip of about `gate_m`, half
-            // the frame just inside the gate (of tentative trunks, or by noise) and half just
-            // outside: search. Left, the misses would become trunks that explain the next
-            // slipped frames where they stand until they were anchors themselves, a copy of the
-            // row beside it. (`explained <= near` while `gate_m <= search_m`; saturating for a
-            // config that was not validated.)
+            // The fit is refused. Few misses: trunks still tentative (fog, the row's start),
+            // nothing to say. `min_inliers` misses or more: a slip of about `gate_m` (module
+            // doc, step 2), searched, or its misses would become a copy of the row. Saturating:
+            // `explained <= near` only while `gate_m <= search_m` (a validated config).
             if near.saturating_sub(here.explained) < cfg.min_inliers {
                 return Outcome::TooFew;
             }

@@ -17,8 +17,8 @@
 //! [`act`]: SimRobot::go_to
 
 use crate::pose::SimPose;
-use crate::render::{DepthModel, Image, Look, Renderer, Style};
-use crate::rendered::rendered_camera;
+use crate::render::{DepthModel, Image, Look, Renderer};
+use crate::rendered::{rendered_camera, rendered_world};
 use crate::rng::Rng;
 use crate::robot::RobotModel;
 use crate::scenario::{DetectorKind, ObjectKind, Scenario};
@@ -99,17 +99,10 @@ impl SimRobot {
             .start;
         let walker = Walker::new(start, model, &mut rng);
         let cam = rendered_camera(&model, &scenario.camera);
+        let (renderer, look) = rendered_world(&truth, &scenario.camera, seed);
         Ok(Self {
-            renderer: Renderer::styled(
-                &truth.things,
-                seed,
-                &Style::of(scenario.camera.render_style),
-            ),
-            look: Look {
-                fog_visibility_m: scenario.camera.fog_visibility_m,
-                texture_seed: seed,
-                ..Look::default()
-            },
+            renderer,
+            look,
             sensor: DepthModel {
                 range_m: scenario.camera.range_m,
                 noise_m: scenario.camera.depth_noise_m,

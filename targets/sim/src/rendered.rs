@@ -109,6 +109,18 @@ pub fn rendered_camera(model: &RobotModel, camera: &Camera) -> Intrinsics {
     scaled(&model.camera, camera.render_width_px)
 }
 
+/// The renderer and look of the `render` detector's world (`camera`'s style and fog, textures
+/// from `seed`): one place, so that `sim-robot` draws the images `sim` does.
+pub fn rendered_world(truth: &Truth, camera: &Camera, seed: u64) -> (Renderer, Look) {
+    let renderer = Renderer::styled(&truth.things, seed, &Style::of(camera.render_style));
+    let look = Look {
+        fog_visibility_m: camera.fog_visibility_m,
+        texture_seed: seed,
+        ..Look::default()
+    };
+    (renderer, look)
+}
+
 /// The rendered-image detector.
 pub struct Rendered<'a> {
     truth: &'a Truth,
@@ -138,19 +150,16 @@ impl<'a> Rendered<'a> {
     ) -> Result<Self, String> {
         let cam = rendered_camera(model, camera);
         let detector = make()?;
+        let (renderer, look) = rendered_world(truth, camera, seed);
         Ok(Self {
             truth,
             camera,
             depth_cfg,
             mount: model.mount(),
             cam,
-            renderer: Renderer::styled(&truth.things, seed, &Style::of(camera.render_style)),
+            renderer,
             detector,
-            look: Look {
-                fog_visibility_m: camera.fog_visibility_m,
-                texture_seed: seed,
-                ..Look::default()
-            },
+            look,
             stats: RenderStats::default(),
             first_failure: None,
         })
