@@ -12,7 +12,12 @@ segmenter or a YOLOv8-seg export:
   nor the three classes);
 - `two-outputs.onnx`: one input, two outputs (a segmenter has one);
 - `eighth-res-output.onnx`: output at 1/8 of the input's resolution [1, 1, H/8, W/8] (stride 8,
-  not 1, 2 or 4; full resolution was a bad model until the shipped model's head reached it).
+  not 1, 2 or 4; full resolution was a bad model until the shipped model's head reached it);
+- `logits-softmax.onnx`: output [1, 3, H/4, W/4] named `logits` (scores before the softmax)
+  that ends in a softmax, so vinepilot would take the softmax twice.
+
+The exports are not byte-stable across torch versions (`two-outputs.onnx` no longer reproduces
+its committed bytes): to add a fixture, write to a scratch folder and copy the new file alone.
 """
 import argparse, os
 
@@ -41,6 +46,8 @@ def main():
         "two-channel-output.onnx": (nn.Conv2d(3, 2, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
         "two-outputs.onnx": (Two(), (1, 3, 32, 32), ["a", "b"]),
         "eighth-res-output.onnx": (nn.Conv2d(3, 1, 3, 8, 1), (1, 3, 32, 32), ["trunk"]),
+        "logits-softmax.onnx": (nn.Sequential(nn.Conv2d(3, 3, 3, 4, 1), nn.Softmax(1)), (1, 3, 32, 32),
+                                ["logits"]),
     }
     for name, (m, shape, outs) in cases.items():
         path = os.path.join(a.out, name)

@@ -309,6 +309,11 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
             "expected 32x32, 16x16 or 8x8",
         ),
         (
+            "--model",
+            "bad-models/logits-softmax.onnx",
+            "its output `logits` is already probabilities",
+        ),
+        (
             "--yolo",
             "bad-models/two-outputs.onnx",
             "expected a YOLOv8-seg export",

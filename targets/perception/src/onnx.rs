@@ -8,7 +8,9 @@
 //! (the shipped one: full resolution, s = 1) gives the scores before the softmax, and the
 //! softmax over C (a sigmoid for C = 1) is taken here ([`softmax_planes`]): tract runs it
 //! inside the graph several times slower (`docs/performance.md`). Any other output name means
-//! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1). C, s and
+//! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1); a `logits`
+//! output with C = 3 that is already probabilities is refused (a graph ending in a softmax,
+//! whose softmax would be taken twice). C, s and
 //! the output's kind are read from the model at load. [`OnnxSegmenter`] keeps one optimised
 //! plan per input resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per
 //! frame), runs a frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels
@@ -83,13 +85,14 @@ impl OnnxSegmenter {
             ));
         }
         let logits = model.outlet_label(model.outputs[0]) == Some(LOGITS_OUTPUT);
+        // The probe reads the raw output (no softmax yet), so that both kinds can be checked.
         let mut s = Self {
             model,
             plans: Vec::new(),
             max_side: WORKING_MAX_SIDE_PX,
             stride: 1,
             classes: 1,
-            logits,
+            logits: false,
         };
         let probe = s
             .infer(&vec![0.0; 3 * 32 * 32], 32, 32)
@@ -107,7 +110,15 @@ impl OnnxSegmenter {
         };
         if !logits {
             probabilities_or_error(&probe.0, s.classes).map_err(|e| format!("{name}: {e}"))?;
+        } else if s.classes == 3 && probabilities_or_error(&probe.0, 3).is_ok() {
+            // Scores whose three channels sum to 1 at every pixel are a softmax's output: a
+            // second softmax would flatten them (a sure trunk, [0, 1, 0], would become 0.58).
+            // (With one channel, a sigmoid's output cannot be told from scores in 0..1.)
+            return Err(format!(
+                "{name}: its output `{LOGITS_OUTPUT}` is already probabilities (each pixel's three values lie in 0..1 and sum to 1), so the graph ends in a softmax; drop the softmax, or give the output another name than `{LOGITS_OUTPUT}`"
+            ));
         }
+        s.logits = logits;
         Ok(s)
     }
 
