@@ -10,8 +10,8 @@
 //! inside the graph several times slower (`docs/performance.md`). Any other output name means
 //! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1); a `logits`
 //! output with C = 3 that is already probabilities is refused (a graph ending in a softmax,
-//! whose softmax would be taken twice). C, s and
-//! the output's kind are read from the model at load. [`OnnxSegmenter`] keeps one optimised
+//! whose softmax would be taken twice). C, s and the output's kind are read from the model at
+//! load. [`OnnxSegmenter`] keeps one optimised
 //! plan per input resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per
 //! frame), runs a frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels
 //! (the frame is resized bilinearly, [`super::resample`]), and scales the probabilities back to
@@ -115,7 +115,7 @@ impl OnnxSegmenter {
             // second softmax would flatten them (a sure trunk, [0, 1, 0], would become 0.58).
             // (With one channel, a sigmoid's output cannot be told from scores in 0..1.)
             return Err(format!(
-                "{name}: its output `{LOGITS_OUTPUT}` is already probabilities (each pixel's three values lie in 0..1 and sum to 1), so the graph ends in a softmax; drop the softmax, or give the output another name than `{LOGITS_OUTPUT}`"
+                "{name}: expected scores before the softmax in output `{LOGITS_OUTPUT}`, but its three values sum to 1 at every pixel (the graph ends in a softmax); drop the softmax or rename the output"
             ));
         }
         s.logits = logits;
