@@ -311,7 +311,7 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
         (
             "--model",
             "bad-models/logits-softmax.onnx",
-            "but its three values sum to 1 at every pixel (the graph ends in a softmax)",
+            "expected scores in output `logits`, got probabilities",
         ),
         (
             "--yolo",

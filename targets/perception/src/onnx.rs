@@ -115,7 +115,7 @@ impl OnnxSegmenter {
             // second softmax would flatten them (a sure trunk, [0, 1, 0], would become 0.58).
             // (With one channel, a sigmoid's output cannot be told from scores in 0..1.)
             return Err(format!(
-                "{name}: expected scores before the softmax in output `{LOGITS_OUTPUT}`, but its three values sum to 1 at every pixel (the graph ends in a softmax); drop the softmax or rename the output"
+                "{name}: expected scores in output `{LOGITS_OUTPUT}`, got probabilities (each pixel's three sum to 1: the graph ends in a softmax); drop it or rename the output"
             ));
         }
         s.logits = logits;
