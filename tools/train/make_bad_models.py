@@ -16,8 +16,9 @@ segmenter or a YOLOv8-seg export:
 - `logits-softmax.onnx`: output [1, 3, H/4, W/4] named `logits` (scores before the softmax)
   that ends in a softmax, so vinepilot would take the softmax twice.
 
-The exports are not byte-stable across torch versions (`two-outputs.onnx` no longer reproduces
-its committed bytes): to add a fixture, write to a scratch folder and copy the new file alone.
+The exports do not all reproduce their committed bytes (`two-outputs.onnx` no longer does, with
+the torch of the development venv): to add a fixture, write to a scratch folder and copy the
+new file alone.
 """
 import argparse, os
 

@@ -11,12 +11,11 @@
 //! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1); a `logits`
 //! output with C = 3 that is already probabilities is refused (a graph ending in a softmax,
 //! whose softmax would be taken twice). C, s and the output's kind are read from the model at
-//! load. [`OnnxSegmenter`] keeps one optimised
-//! plan per input resolution (`with_input_fact` + `into_optimized` + `into_runnable`, never per
-//! frame), runs a frame at a working resolution of at most [`OnnxSegmenter::max_side`] pixels
-//! (the frame is resized bilinearly, [`super::resample`]), and scales the probabilities back to
-//! the frame's size as scores 0–255. A non-finite score is an error, never a silent 0.
-//! The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
+//! load. [`OnnxSegmenter`] keeps one optimised plan per input resolution (`with_input_fact` +
+//! `into_optimized` + `into_runnable`, never per frame), runs a frame at a working resolution
+//! of at most [`OnnxSegmenter::max_side`] pixels (the frame is resized bilinearly,
+//! [`super::resample`]), and scales the probabilities back to the frame's size as scores
+//! 0–255. A non-finite score is an error, never a silent 0. The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
 
 use super::resample::{to_chw, upsample_scores};
 use super::{Rgb, Segmenter};
