@@ -15,7 +15,8 @@
 //! `into_optimized` + `into_runnable`, never per frame), runs a frame at a working resolution
 //! of at most [`OnnxSegmenter::max_side`] pixels (the frame is resized bilinearly,
 //! [`super::resample`]), and scales the probabilities back to the frame's size as scores
-//! 0–255. A non-finite score is an error, never a silent 0. The shipped model is embedded in the binary ([`SHIPPED_MODEL`]).
+//! 0–255. A non-finite score is an error, never a silent 0. The shipped model is embedded in
+//! the binary ([`SHIPPED_MODEL`]).
 
 use super::resample::{to_chw, upsample_scores};
 use super::{Rgb, Segmenter};
