@@ -72,11 +72,18 @@ fn vines() -> Vec<Point2> {
 }
 
 struct Run {
-    /// Goals issued after the correction settled: (world goal, its error to the nearest
-    /// ideal goal, metres).
+    /// Goals issued after the correction settled: each one's error to the nearest ideal goal,
+    /// metres.
     errors: Vec<f32>,
     visited: usize,
     end: StateId,
+}
+
+impl Run {
+    /// The largest settled goal error, metres (0 with none).
+    fn worst_m(&self) -> f32 {
+        self.errors.iter().copied().fold(0.0, f32::max)
+    }
 }
 
 /// The correction's time constant in frames, `1 / gain` (the frames come every second control
@@ -223,7 +230,7 @@ fn without_slips_every_vine_is_visited_on_its_goal() {
     let r = run(&[], 7);
     assert_eq!(r.end, StateId::RowComplete);
     assert_eq!(r.visited, VINES);
-    let worst = r.errors.iter().copied().fold(0.0, f32::max);
+    let worst = r.worst_m();
     assert!(worst < 0.02, "worst goal {worst} m");
 }
 
@@ -244,7 +251,7 @@ fn a_slip_that_ends_near_the_gate_is_recovered_not_copied() {
     let r = run(&[s], 18_025_624_150_877_105_128);
     assert_eq!(r.end, StateId::RowComplete);
     assert_eq!(r.visited, VINES);
-    let worst = r.errors.iter().copied().fold(0.0, f32::max);
+    let worst = r.worst_m();
     assert!(worst <= 0.05, "a settled goal {worst} m off its vine");
 }
 

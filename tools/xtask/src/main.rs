@@ -111,6 +111,7 @@ fn py_python() -> String {
 fn owned(env: &[(&'static str, &str)]) -> Vec<(&'static str, String)> {
     env.iter().map(|&(k, v)| (k, v.to_string())).collect()
 }
+
 /// The seed of every proptest in CI's test step, unless `PROPTEST_RNG_SEED` is set: CI draws
 /// the same cases on every run, so a random case cannot fail a run that changed nothing it
 /// tests. A failing case is written to its `*.proptest-regressions` file, which is committed
