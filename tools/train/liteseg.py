@@ -69,22 +69,27 @@ def cbr(cin, cout, k=3):
 
 class LiteSeg(nn.Module):
     """Pretrained encoder to stride `cut` (8: blocks 0–4, 40 channels; 16: blocks 0–7, 80
-    channels); decoder: the deepest map reduced to `dec` channels, upsampled and joined with the
-    stride-8 map (cut 16 only) and the stride-4 map (24 channels), then `fuse_convs` 3×3
-    convolutions and a 1×1 head: three classes for each of the `subpixel`² sub-cells of a
-    stride-4 cell."""
+    channels; 16 with `stage5` = n: blocks 0–(7 + n), adding the first n of the three blocks
+    of EfficientNet's fifth stage, 112 channels, which stays at stride 16: depth and context
+    at no cost in resolution); decoder: the deepest map reduced to `dec` channels, upsampled
+    and joined with the stride-8 map (cut 16 only) and the stride-4 map (24 channels), then
+    `fuse_convs` 3×3 convolutions and a 1×1 head: three classes for each of the `subpixel`²
+    sub-cells of a stride-4 cell."""
 
-    def __init__(self, cut=8, dec=32, pretrained=True, fuse_convs=1, subpixel=1):
+    def __init__(self, cut=8, dec=32, pretrained=True, fuse_convs=1, subpixel=1, stage5=0):
         super().__init__()
         full = backbone.EfficientNetLite0()
         if pretrained:
             backbone.load_pretrained(full)
         self.stem = nn.Sequential(full._conv_stem, full._bn0)
-        last = {8: 5, 16: 8}[cut]
+        if stage5 and (cut != 16 or not 0 <= stage5 <= 3):
+            raise ValueError("stage5 keeps 0-3 of blocks 8-10, which follow the stride-16 "
+                             "blocks: it needs cut 16")
+        last = {8: 5, 16: 8}[cut] + stage5
         self.blocks = nn.ModuleList(full._blocks[:last])
         staticise(self)
         self.cut = cut
-        deep = {8: 40, 16: 80}[cut]
+        deep = 112 if stage5 else {8: 40, 16: 80}[cut]
         self.reduce = cbr(deep, dec, 1)
         self.up8 = Up2(dec)
         if cut == 16:

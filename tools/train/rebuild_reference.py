@@ -3,8 +3,9 @@
 
     python3 tools/train/rebuild_reference.py MODEL.onnx REFERENCE.bin [OUT.bin]
 
-Rebuilds `liteseg.LiteSeg` (cut 16, decoder 64, one fuse convolution, `subpixel` 4) in PyTorch
-from the ONNX file's weights: the exporter folds each BatchNorm into its convolution, so here
+Rebuilds `liteseg.LiteSeg` in PyTorch with the architecture that the training run wrote beside
+the model (`cut`, `stage5`, `dec`, `fuse_convs`, `subpixel` in MODEL's `.metrics.json`; a file
+without `stage5` predates it and has none), from the ONNX file's weights: the exporter folds each BatchNorm into its convolution, so here
 each BatchNorm becomes the identity plus the folded bias. Runs it on REFERENCE.bin's input,
 prints its largest difference from onnxruntime's output with a softmax, and with OUT.bin writes
 REFERENCE.bin's input and PyTorch's probabilities there (the layout `train.py` writes).
@@ -14,7 +15,7 @@ mode (batch statistics; `train.py` now calls `eval()` after the export), while i
 evaluation network. This tool made the shipped `trunk-seg.reference.bin` again from the model
 itself, without a second 85-minute training. Development only, like the trainer.
 """
-import os, sys
+import json, os, sys
 
 import onnx
 import onnxruntime as ort
@@ -29,7 +30,17 @@ path, ref = sys.argv[1], sys.argv[2]
 m = onnx.load(path)
 init = {i.name: torch.tensor(numpy_helper.to_array(i).copy()) for i in m.graph.initializer}
 convs = [n for n in m.graph.node if n.op_type == "Conv"]
-net = liteseg.LiteSeg(cut=16, dec=64, pretrained=False, fuse_convs=1, subpixel=4).eval()
+meta_path = os.path.splitext(path)[0] + ".metrics.json"
+try:
+    with open(meta_path) as f:
+        meta = json.load(f)
+    arch = dict(cut=meta["cut"], dec=meta["dec"], fuse_convs=meta["fuse_convs"],
+                subpixel=meta["subpixel"], stage5=meta.get("stage5", 0))
+except (OSError, ValueError, KeyError) as e:
+    sys.exit(f"{meta_path}: expected the training run's metrics file with cut, dec, fuse_convs and "
+             f"subpixel ({e})")
+print("architecture from", meta_path, arch)
+net = liteseg.LiteSeg(pretrained=False, **arch).eval()
 # The convolutions and BatchNorms in forward order, from one pass: each convolution without a
 # bias is followed by its own BatchNorm (checked by the channel count below). The pretrained
 # blocks call their convolution through `StaticSame`, whose inner module never runs itself.
@@ -67,7 +78,9 @@ with torch.no_grad():
             assert bn.num_features == w.shape[0]
             bn.bias.copy_(b)
     assert bi == len(bns), (bi, len(bns))
-    net.up8.up.weight.copy_(init["model.up8.up.weight"]); net.up16.up.weight.copy_(init["model.up16.up.weight"])
+    net.up8.up.weight.copy_(init["model.up8.up.weight"])
+    if net.cut == 16:
+        net.up16.up.weight.copy_(init["model.up16.up.weight"])
     net.mean.copy_(init["model.mean"]); net.std.copy_(init["model.std"])
 x = liteseg.read_reference_input(ref)
 with torch.no_grad():

@@ -133,6 +133,10 @@ def main():
                          "stride 4 / this (4: full resolution; 2: half, the earlier pretrained models)")
     ap.add_argument("--cut", type=int, default=16, choices=[8, 16],
                     help="backbone cut: stride 8 (blocks 0-4, the frame budget's) or 16 (blocks 0-7)")
+    ap.add_argument("--stage5", type=int, default=0, choices=[0, 1, 2, 3],
+                    help="with --cut 16, keep this many of the blocks of EfficientNet's fifth stage too "
+                         "(blocks 8-10, 112 channels, still at stride 16): a deeper encoder at the same "
+                         "resolution (0: blocks 0-7 only, the shipped model)")
     ap.add_argument("--dec", type=int, default=64, help="decoder channels")
     ap.add_argument("--fuse-convs", type=int, default=1, help="3x3 convolutions at 1/4 in the decoder")
     ap.add_argument("--teacher", help="a trained three-class ONNX model whose probabilities on every "
@@ -167,6 +171,8 @@ def main():
     if not 0.0 <= a.ema < 1.0 or not 0 <= a.small_post_px <= SIZE * SIZE:
         ap.error(f"--ema is a decay in [0, 1) (got {a.ema}) and --small-post-px 0..{SIZE * SIZE} "
                  f"pixels (got {a.small_post_px})")
+    if a.stage5 and a.cut != 16:
+        ap.error("--stage5 keeps blocks of the stage after the stride-16 blocks: it needs --cut 16")
     seed_everything(a.seed, a.threads)
     t0 = time.time()
     xtr, ytr = load_real(a.data, "train")
@@ -195,7 +201,7 @@ def main():
           f"select {len(sets['select'][0])}, held-out {len(sets['heldout'][0])} ({time.time() - t0:.0f} s)",
           flush=True)
     model = liteseg.LiteSeg(cut=a.cut, dec=a.dec, pretrained=True, fuse_convs=a.fuse_convs,
-                            subpixel=a.subpixel)
+                            subpixel=a.subpixel, stage5=a.stage5)
     enc = set(id(p) for p in model.encoder_parameters())
     dec = [p for p in model.parameters() if id(p) not in enc]
     opt = torch.optim.AdamW([{"params": model.encoder_parameters(), "lr": a.lr / 3},
@@ -278,7 +284,7 @@ def main():
     liteseg.write_reference(os.path.join(a.out, "trunk-seg.reference.bin"), x, y)
     out = {"params": sum(p.numel() for p in model.parameters()), "epochs": a.epochs, "kept_epoch": best_ep,
            "seed": a.seed, "lr": a.lr, "fit_on": a.fit_on, "teacher": os.path.basename(a.teacher) if a.teacher else None, "distil_weight": a.distil_weight,
-           "cut": a.cut, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
+           "cut": a.cut, "stage5": a.stage5, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
            "scene_width": a.scene_width,
            "rendered_seeds": {"train": TRAIN_SEED, "train_sparse": SPARSE_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
            "rendered_counts": {"train": a.scene_count, "train_sparse": a.sparse_count, "select": a.select_count, "heldout": a.heldout_count},
