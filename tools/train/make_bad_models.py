@@ -16,9 +16,9 @@ segmenter or a YOLOv8-seg export:
 - `logits-softmax.onnx`: output [1, 3, H/4, W/4] named `logits` (scores before the softmax)
   that ends in a softmax, so vinepilot would take the softmax twice.
 
-The exports do not all reproduce their committed bytes (`two-outputs.onnx` no longer does, with
-the torch of the development venv): to add a fixture, write to a scratch folder and copy the
-new file alone.
+Each case is built after its own `torch.manual_seed(1)`, so its weights do not depend on the
+cases before it (a fixture once stopped reproducing when a case before it was replaced); with
+the torch of the model card's venv (2.15) the script writes the committed bytes.
 """
 import argparse, os
 
@@ -41,18 +41,18 @@ def main():
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    torch.manual_seed(1)
     cases = {
-        "gray-input.onnx": (nn.Conv2d(1, 1, 3, 4, 1), (1, 1, 32, 32), ["trunk"]),
-        "two-channel-output.onnx": (nn.Conv2d(3, 2, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
-        "two-outputs.onnx": (Two(), (1, 3, 32, 32), ["a", "b"]),
-        "eighth-res-output.onnx": (nn.Conv2d(3, 1, 3, 8, 1), (1, 3, 32, 32), ["trunk"]),
-        "logits-softmax.onnx": (nn.Sequential(nn.Conv2d(3, 3, 3, 4, 1), nn.Softmax(1)), (1, 3, 32, 32),
-                                ["logits"]),
+        "gray-input.onnx": (lambda: nn.Conv2d(1, 1, 3, 4, 1), (1, 1, 32, 32), ["trunk"]),
+        "two-channel-output.onnx": (lambda: nn.Conv2d(3, 2, 3, 4, 1), (1, 3, 32, 32), ["trunk"]),
+        "two-outputs.onnx": (Two, (1, 3, 32, 32), ["a", "b"]),
+        "eighth-res-output.onnx": (lambda: nn.Conv2d(3, 1, 3, 8, 1), (1, 3, 32, 32), ["trunk"]),
+        "logits-softmax.onnx": (lambda: nn.Sequential(nn.Conv2d(3, 3, 3, 4, 1), nn.Softmax(1)),
+                                (1, 3, 32, 32), ["logits"]),
     }
-    for name, (m, shape, outs) in cases.items():
+    for name, (make, shape, outs) in cases.items():
+        torch.manual_seed(1)
         path = os.path.join(a.out, name)
-        torch.onnx.export(m.eval(), torch.zeros(shape), path, input_names=["image"], output_names=outs,
+        torch.onnx.export(make().eval(), torch.zeros(shape), path, input_names=["image"], output_names=outs,
                           opset_version=17, dynamic_axes={"image": {2: "h", 3: "w"}}, dynamo=False)
         print(path, os.path.getsize(path), "bytes")
 
