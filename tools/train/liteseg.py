@@ -78,13 +78,13 @@ class LiteSeg(nn.Module):
 
     def __init__(self, cut=8, dec=32, pretrained=True, fuse_convs=1, subpixel=1, stage5=0):
         super().__init__()
+        if not 0 <= stage5 <= 3 or (stage5 and cut != 16):
+            raise ValueError(f"expected stage5 0-3 (blocks 8-10 kept after block 7), nonzero only "
+                             f"with cut 16; got stage5={stage5}, cut={cut}")
         full = backbone.EfficientNetLite0()
         if pretrained:
             backbone.load_pretrained(full)
         self.stem = nn.Sequential(full._conv_stem, full._bn0)
-        if stage5 and (cut != 16 or not 0 <= stage5 <= 3):
-            raise ValueError("stage5 keeps 0-3 of blocks 8-10, which follow the stride-16 "
-                             "blocks: it needs cut 16")
         last = {8: 5, 16: 8}[cut] + stage5
         self.blocks = nn.ModuleList(full._blocks[:last])
         staticise(self)

@@ -18,7 +18,7 @@ segmenter or a YOLOv8-seg export:
 
 Each case is built after its own `torch.manual_seed(1)`, so its weights do not depend on the
 cases before it (a fixture once stopped reproducing when a case before it was replaced); with
-the torch of the model card's venv (2.15) the script writes the committed bytes.
+torch 2.15.0 (the version the fixtures record) the script writes the committed bytes.
 """
 import argparse, os
 

@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
-"""PyTorch's probabilities for a saved input, from an exported full-resolution model alone.
+"""PyTorch's probabilities for a saved input, from an exported model and its metrics file alone.
 
     python3 tools/train/rebuild_reference.py MODEL.onnx REFERENCE.bin [OUT.bin]
 
-Rebuilds `liteseg.LiteSeg` in PyTorch with the architecture that the training run wrote beside
-the model (`cut`, `stage5`, `dec`, `fuse_convs`, `subpixel` in MODEL's `.metrics.json`; a file
-without `stage5` predates it and has none), from the ONNX file's weights: the exporter folds each BatchNorm into its convolution, so here
-each BatchNorm becomes the identity plus the folded bias. Runs it on REFERENCE.bin's input,
-prints its largest difference from onnxruntime's output with a softmax, and with OUT.bin writes
+Rebuilds `liteseg.LiteSeg` in PyTorch with the architecture that the training run wrote
+beside the model (`cut`, `stage5`, `dec`, `fuse_convs`, `subpixel` in MODEL's
+`.metrics.json`; a file without `stage5` predates it and has none), from the ONNX file's
+weights: the exporter folds each BatchNorm into its convolution, so here each BatchNorm
+becomes the identity plus the folded bias. Runs it on REFERENCE.bin's input, prints its
+largest difference from onnxruntime's output with a softmax, and with OUT.bin writes
 REFERENCE.bin's input and PyTorch's probabilities there (the layout `train.py` writes).
 
 Why: the shipped model's trainer run saved its reference output with the network in training
@@ -36,11 +37,11 @@ try:
         meta = json.load(f)
     arch = dict(cut=meta["cut"], dec=meta["dec"], fuse_convs=meta["fuse_convs"],
                 subpixel=meta["subpixel"], stage5=meta.get("stage5", 0))
-except (OSError, ValueError, KeyError) as e:
-    sys.exit(f"{meta_path}: expected the training run's metrics file with cut, dec, fuse_convs and "
-             f"subpixel ({e})")
-print("architecture from", meta_path, arch)
-net = liteseg.LiteSeg(pretrained=False, **arch).eval()
+    print("architecture from", meta_path, arch)
+    net = liteseg.LiteSeg(pretrained=False, **arch).eval()
+except (OSError, ValueError, KeyError, TypeError) as e:
+    sys.exit(f"{meta_path}: expected the training run's metrics file with cut (8 or 16), dec, "
+             f"fuse_convs, subpixel (1, 2 or 4) and stage5 (0-3) ({e!r})")
 # The convolutions and BatchNorms in forward order, from one pass: each convolution without a
 # bias is followed by its own BatchNorm (checked by the channel count below). The pretrained
 # blocks call their convolution through `StaticSame`, whose inner module never runs itself.
