@@ -67,6 +67,14 @@ def cbr(cin, cout, k=3):
     return nn.Sequential(nn.Conv2d(cin, cout, k, 1, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU())
 
 
+def arch_error(cut, stage5):
+    """Why `cut` and `stage5` do not make a LiteSeg (one line), or None when they do."""
+    if cut not in (8, 16) or not 0 <= stage5 <= 3 or (stage5 and cut != 16):
+        return (f"expected cut 8 or 16 and stage5 0-3 (blocks 8-10 kept after block 7), nonzero "
+                f"only with cut 16; got cut={cut}, stage5={stage5}")
+    return None
+
+
 class LiteSeg(nn.Module):
     """Pretrained encoder to stride `cut` (8: blocks 0–4, 40 channels; 16: blocks 0–7, 80
     channels; 16 with `stage5` = n: blocks 0–(7 + n), adding the first n of the three blocks
@@ -78,9 +86,9 @@ class LiteSeg(nn.Module):
 
     def __init__(self, cut=8, dec=32, pretrained=True, fuse_convs=1, subpixel=1, stage5=0):
         super().__init__()
-        if not 0 <= stage5 <= 3 or (stage5 and cut != 16):
-            raise ValueError(f"expected stage5 0-3 (blocks 8-10 kept after block 7), nonzero only "
-                             f"with cut 16; got stage5={stage5}, cut={cut}")
+        problem = arch_error(cut, stage5)
+        if problem:
+            raise ValueError(problem)
         full = backbone.EfficientNetLite0()
         if pretrained:
             backbone.load_pretrained(full)
@@ -89,8 +97,8 @@ class LiteSeg(nn.Module):
         self.blocks = nn.ModuleList(full._blocks[:last])
         staticise(self)
         self.cut = cut
-        deep = 112 if stage5 else {8: 40, 16: 80}[cut]
-        self.reduce = cbr(deep, dec, 1)
+        # The deepest map's channels: the last kept block's output (40, 80 or 112).
+        self.reduce = cbr(self.blocks[-1]._bn2.num_features, dec, 1)
         self.up8 = Up2(dec)
         if cut == 16:
             self.up16 = Up2(dec)
