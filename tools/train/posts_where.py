@@ -10,10 +10,13 @@ reading). MASKS holds the model's trunk masks for those scenes, as `vinepilot se
 MASKS SCENES/scene-*[0-9].jpg` writes them (`scene-NNNNN_mask.png`, a trunk pixel at 128 or
 more). Prints the share of post pixels called trunk (seg-eval's "posts as trunk"), split by
 the post piece (8-connected) they lie on: its size in pixels, its median depth, how few pieces
-hold most of them, and how many lie on a piece's 1-px border or beside a true trunk pixel.
+hold most of them (the ten with their scene, place and colour), and how many lie on a
+piece's 1-px border (a pixel with a non-post neighbour; the frame's edge does not count) or
+within 1.5 px of a true trunk pixel.
 
 Development only (numpy, pillow, scipy from the trainer's venv).
 """
+import argparse
 import os
 import sys
 
@@ -30,69 +33,92 @@ def fail(msg):
 def read(path, what):
     try:
         return np.array(Image.open(path))
-    except (OSError, ValueError) as e:
+    except OSError as e:
+        fail(f"cannot read {what} {path}: {e.strerror or e}")
+    except ValueError as e:
         fail(f"cannot read {what} {path}: {e}")
 
 
+def pct(a, b):
+    """a as a percentage of b, as text ("-" when b is 0)."""
+    return f"{100.0 * a / b:.1f} %" if b else "-"
+
+
 def main():
-    if len(sys.argv) != 3:
-        fail("expected two arguments: SCENES (a rendered set) and MASKS (the model's masks)")
-    scenes, masks = sys.argv[1], sys.argv[2]
-    stems = sorted(f[:-4] for f in os.listdir(scenes) if f.startswith("scene-") and f.endswith(".jpg"))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenes", help="a rendered set (scene-NNNNN.jpg, _mask.png, _post.png, _depth.png)")
+    ap.add_argument("masks", help="the model's trunk masks of those scenes (scene-NNNNN_mask.png)")
+    a = ap.parse_args()
+    try:
+        names = os.listdir(a.scenes)
+    except OSError as e:
+        fail(f"cannot list SCENES {a.scenes}: {e.strerror or e}")
+    stems = sorted(f[:-4] for f in names if f.startswith("scene-") and f.endswith(".jpg"))
     if not stems:
-        fail(f"expected scene-NNNNN.jpg files in {scenes}, found none")
+        fail(f"expected scene-NNNNN.jpg files in {a.scenes}, found none")
     eight = np.ones((3, 3), bool)
-    pieces = []  # (pixels, called trunk, median depth m or nan, scene)
+    # One row a post piece: pixels, pixels called trunk, median depth (m, nan without a
+    # reading), scene, centroid (x, y px), mean colour (RGB).
+    pieces = []
     total = called = border = beside = 0
     for s in stems:
-        gt = read(f"{scenes}/{s}_mask.png", "trunk mask") > 0
-        post = (read(f"{scenes}/{s}_post.png", "post mask") > 0) & ~gt
-        pred = read(f"{masks}/{s}_mask.png", "model mask") >= 128
-        depth = read(f"{scenes}/{s}_depth.png", "depth").astype(float) / 1000.0
-        if pred.shape != post.shape:
-            fail(f"{masks}/{s}_mask.png is {pred.shape[1]}x{pred.shape[0]}, expected the scene's "
-                 f"{post.shape[1]}x{post.shape[0]}")
+        rgb = read(f"{a.scenes}/{s}.jpg", "scene")
+        gt = read(f"{a.scenes}/{s}_mask.png", "trunk mask") > 0
+        post = read(f"{a.scenes}/{s}_post.png", "post mask") > 0
+        pred = read(f"{a.masks}/{s}_mask.png", "model mask") >= 128
+        depth = read(f"{a.scenes}/{s}_depth.png", "depth").astype(float) / 1000.0
+        for what, img in [("trunk mask", gt), ("post mask", post), ("model mask", pred), ("depth", depth)]:
+            if img.shape[:2] != rgb.shape[:2]:
+                fail(f"{s}'s {what} is {img.shape[1]}x{img.shape[0]}, expected the scene's "
+                     f"{rgb.shape[1]}x{rgb.shape[0]}")
+        post &= ~gt
         if not post.any():
             continue
-        hit = post & pred
+        on = post & pred
         total += int(post.sum())
-        called += int(hit.sum())
-        border += int((hit & ~nd.binary_erosion(post, structure=eight)).sum())
-        beside += int((hit & (nd.distance_transform_edt(~gt) <= 1.5)).sum())
+        called += int(on.sum())
+        # A piece's border: its pixels with a non-post 8-neighbour (the frame's edge is not one).
+        border += int((on & ~nd.binary_erosion(post, structure=eight, border_value=1)).sum())
+        if gt.any():
+            beside += int((on & (nd.distance_transform_edt(~gt) <= 1.5)).sum())
         lab, n = nd.label(post, structure=eight)
         for k in range(1, n + 1):
             m = lab == k
             d = depth[m]
             d = d[d > 0]
-            pieces.append((int(m.sum()), int((m & pred).sum()), float(np.median(d)) if d.size else np.nan, s))
+            ys, xs = np.nonzero(m)
+            colour = rgb[m].reshape(-1, rgb.shape[2] if rgb.ndim == 3 else 1).mean(0)
+            pieces.append((int(m.sum()), int((m & pred).sum()), float(np.median(d)) if d.size else np.nan,
+                           s, (int(xs.mean()), int(ys.mean())), [int(c) for c in colour[:3]]))
     if total == 0:
-        fail(f"no post pixels in {scenes}'s masks")
-    pct = lambda a, b: 100.0 * a / max(b, 1)
+        fail(f"no post pixels in {a.scenes}'s masks")
     print(f"{len(stems)} scenes, {len(pieces)} post pieces, {total} post px, called trunk {called} "
-          f"({pct(called, total):.2f} %)")
+          f"({pct(called, total)})")
     if called == 0:
         return
-    print(f"  on a piece's 1-px border: {pct(border, called):.1f} % of them; within 1.5 px of a "
-          f"true trunk pixel: {pct(beside, called):.1f} %")
+    print(f"  on a piece's 1-px border: {pct(border, called)} of them; within 1.5 px of a "
+          f"true trunk pixel: {pct(beside, called)}")
     px = np.array([p[0] for p in pieces])
     hit = np.array([p[1] for p in pieces])
     dep = np.array([p[2] for p in pieces])
     for lo, hi in [(0, 50), (50, 200), (200, 1000), (1000, None)]:
-        m = (px >= lo) & (px < hi if hi else True)
-        print(f"  pieces of {lo}{f'-{hi}' if hi else '+'} px: {m.sum()}, called at {pct(hit[m].sum(), px[m].sum()):.1f} %, "
-              f"{pct(hit[m].sum(), called):.1f} % of all called")
+        m = (px >= lo) & (True if hi is None else px < hi)
+        print(f"  pieces of {lo}{'+' if hi is None else f'-{hi}'} px: {m.sum()}, called at "
+              f"{pct(hit[m].sum(), px[m].sum())}, {pct(hit[m].sum(), called)} of all called")
     for lo, hi in [(0, 2), (2, 4.5), (4.5, 8), (8, None)]:
-        m = (dep >= lo) & (dep < hi if hi else True)
-        print(f"  median depth {lo}{f'-{hi}' if hi else '+'} m: {m.sum()} pieces, called at "
-              f"{pct(hit[m].sum(), px[m].sum()):.1f} %, {pct(hit[m].sum(), called):.1f} % of all called")
+        m = (dep >= lo) & (True if hi is None else dep < hi)
+        print(f"  median depth {lo}{'+' if hi is None else f'-{hi}'} m: {m.sum()} pieces, called at "
+              f"{pct(hit[m].sum(), px[m].sum())}, {pct(hit[m].sum(), called)} of all called")
     m = np.isnan(dep)
-    print(f"  no depth reading: {m.sum()} pieces, {pct(hit[m].sum(), called):.1f} % of all called")
+    print(f"  no depth reading: {m.sum()} pieces, {pct(hit[m].sum(), called)} of all called")
     order = np.argsort(-hit, kind="stable")
     for k in (10, 20, 50):
-        print(f"  the {k} pieces with most called: {pct(hit[order[:k]].sum(), called):.1f} % of all called")
-    print("  the ten: scene, px, called %, median depth m")
+        print(f"  the {k} pieces with most called: {pct(hit[order[:k]].sum(), called)} of all called")
+    print("  the ten: scene, centroid (x, y px), px, called, median depth, mean colour (RGB)")
     for i in order[:10]:
-        print(f"    {pieces[i][3]}  {px[i]:6d}  {pct(hit[i], px[i]):5.1f} %  {dep[i]:5.2f}")
+        _, _, _, s, (x, y), col = pieces[i]
+        print(f"    {s} ({x:3d}, {y:3d})  {px[i]:6d}  {pct(hit[i], px[i]):>7}  {dep[i]:5.2f} m  {col}")
 
 
 if __name__ == "__main__":
