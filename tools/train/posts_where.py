@@ -14,7 +14,7 @@ hold most of them (the ten with their scene, place and colour), and how many lie
 piece's 1-px border (a pixel with a non-post neighbour; the frame's edge does not count) or
 within 1.5 px of a true trunk pixel.
 
-Development only (numpy, pillow, scipy from the trainer's venv).
+Development only (the trainer's venv: its masks are read as `data.py` reads them).
 """
 import argparse
 import os
@@ -23,6 +23,9 @@ import sys
 import numpy as np
 from PIL import Image
 from scipy import ndimage as nd
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from data import read_masks  # noqa: E402  (the trainer's reading of a scene's masks)
 
 
 def fail(msg):
@@ -64,8 +67,13 @@ def main():
     total = called = border = beside = 0
     for s in stems:
         rgb = read(f"{a.scenes}/{s}.jpg", "scene")
-        gt = read(f"{a.scenes}/{s}_mask.png", "trunk mask") > 0
-        post = read(f"{a.scenes}/{s}_post.png", "post mask") > 0
+        try:
+            gt, post = read_masks(f"{a.scenes}/{s}")
+        except OSError as e:
+            fail(f"cannot read {s}'s trunk or post mask in {a.scenes}: {e.strerror or e}")
+        if post is None:
+            fail(f"expected {s}_post.png in {a.scenes}: a rendered set has a post mask per scene")
+        gt, post = gt > 0, post > 0
         pred = read(f"{a.masks}/{s}_mask.png", "model mask") >= 128
         depth = read(f"{a.scenes}/{s}_depth.png", "depth").astype(float) / 1000.0
         for what, img in [("trunk mask", gt), ("post mask", post), ("model mask", pred), ("depth", depth)]:

@@ -171,8 +171,9 @@ def main():
     if not 0.0 <= a.ema < 1.0 or not 0 <= a.small_post_px <= SIZE * SIZE:
         ap.error(f"--ema is a decay in [0, 1) (got {a.ema}) and --small-post-px 0..{SIZE * SIZE} "
                  f"pixels (got {a.small_post_px})")
-    if liteseg.arch_error(a.cut, a.stage5):
-        ap.error(f"--cut / --stage5: {liteseg.arch_error(a.cut, a.stage5)}")
+    problem = liteseg.arch_error(a.cut, a.stage5)
+    if problem:
+        ap.error(f"--cut / --stage5: {problem}")
     seed_everything(a.seed, a.threads)
     t0 = time.time()
     xtr, ytr = load_real(a.data, "train")
