@@ -11,7 +11,7 @@ import torch
 from PIL import Image
 
 SIZE = 128
-TRAIN_SEED, SELECT_SEED, HELDOUT_SEED, SPARSE_SEED = 11, 12, 9001, 13
+TRAIN_SEED, SELECT_SEED, HELDOUT_SEED, SPARSE_SEED, LOOKALIKE_SEED = 11, 12, 9001, 13, 14
 
 
 def read_masks(stem, size=None):
@@ -50,7 +50,7 @@ def same_bytes(a, b):
         return False
 
 
-def render_scenes(folder, count, seed, width, sparse_share=0.0):
+def render_scenes(folder, count, seed, width, sparse_share=0.0, lookalike_share=0.0):
     """Renders a scene set with vinepilot (cargo) unless the folder already holds it as the
     current renderer draws it. The cache is trusted only if its stamp (`render-args.json`)
     names the same options and a fresh render of its first PROBE_SCENES scenes (into a
@@ -63,6 +63,8 @@ def render_scenes(folder, count, seed, width, sparse_share=0.0):
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     opts = ["--seed", str(seed), "--width", str(width), "--kind", "field",
             "--sparse-share", str(sparse_share)]
+    if lookalike_share > 0:  # only then, so the stamps of the sets drawn before it still hold
+        opts += ["--lookalike-share", str(lookalike_share)]
 
     def render(out, n):
         # --force: the folder is this script's own cache.

@@ -46,8 +46,8 @@ import torch.nn.functional as F
 
 import augment
 import liteseg
-from data import (HELDOUT_SEED, SELECT_SEED, SIZE, SPARSE_SEED, TRAIN_SEED, load_real,
-                  load_rendered, render_scenes)
+from data import (HELDOUT_SEED, LOOKALIKE_SEED, SELECT_SEED, SIZE, SPARSE_SEED, TRAIN_SEED,
+                  load_real, load_rendered, render_scenes)
 from ema import Ema
 from loss import SMALL_POST_MAX_BOOST, loss_fn
 
@@ -117,6 +117,10 @@ def main():
                     help="rendered training scenes of rows that lost most of their vines (seed 13, "
                          "--sparse-share 1): posts standing alone, added to the training scenes "
                          "(0: none)")
+    ap.add_argument("--lookalike-count", type=int, default=0,
+                    help="rendered training scenes whose posts look like the trunks (seed 14, "
+                         "--lookalike-share 1: bark colours and widths, a post every second or third "
+                         "vine), added to the training scenes (0: none)")
     ap.add_argument("--select-count", type=int, default=200, help="rendered selection scenes (seed 12)")
     ap.add_argument("--heldout-count", type=int, default=240,
                     help="rendered held-out scenes (seed 9001; scored only, never trained or selected on)")
@@ -162,8 +166,9 @@ def main():
     a = ap.parse_args()
     if a.threads < 1 or a.epochs < 1:
         ap.error("--threads and --epochs must be at least 1")
-    if min(a.scene_count, a.select_count, a.heldout_count) < 1 or a.sparse_count < 0:
-        ap.error("--scene-count, --select-count and --heldout-count must be at least 1, --sparse-count at least 0")
+    if min(a.scene_count, a.select_count, a.heldout_count) < 1 or min(a.sparse_count, a.lookalike_count) < 0:
+        ap.error("--scene-count, --select-count and --heldout-count must be at least 1, "
+                 "--sparse-count and --lookalike-count at least 0")
     if not 0.0 <= a.copy_paste <= 1.0:
         ap.error(f"--copy-paste is a share of the images, 0..1 (got {a.copy_paste})")
     if a.post_weight <= 0 or a.synthetic_per_real < 0:
@@ -185,19 +190,22 @@ def main():
         print(f"final refit on train + valid: {len(xtr)} real images", flush=True)
     sets = {}
     a.scenes = os.path.abspath(a.scenes)  # cargo runs in the repository's root
-    for name, seed, count, sparse in [("train", TRAIN_SEED, a.scene_count, 0.0),
-                                      ("train-sparse", SPARSE_SEED, a.sparse_count, 1.0),
-                                      ("select", SELECT_SEED, a.select_count, 0.0),
-                                      ("heldout", HELDOUT_SEED, a.heldout_count, 0.0)]:
+    for name, seed, count, sparse, lookalike in [
+            ("train", TRAIN_SEED, a.scene_count, 0.0, 0.0),
+            ("train-sparse", SPARSE_SEED, a.sparse_count, 1.0, 0.0),
+            ("train-lookalike", LOOKALIKE_SEED, a.lookalike_count, 0.0, 1.0),
+            ("select", SELECT_SEED, a.select_count, 0.0, 0.0),
+            ("heldout", HELDOUT_SEED, a.heldout_count, 0.0, 0.0)]:
         if count == 0:
             continue
         folder = os.path.join(a.scenes, name)
-        render_scenes(folder, count, seed, a.scene_width, sparse)
+        render_scenes(folder, count, seed, a.scene_width, sparse, lookalike)
         sets[name] = load_rendered(folder, count, np.random.default_rng(seed),
                                    crops=2 if name.startswith("train") else 1)
     xsy, ysy = sets["train"]
-    if "train-sparse" in sets:
-        xsy, ysy = torch.cat([xsy, sets["train-sparse"][0]]), torch.cat([ysy, sets["train-sparse"][1]])
+    for extra in ("train-sparse", "train-lookalike"):
+        if extra in sets:
+            xsy, ysy = torch.cat([xsy, sets[extra][0]]), torch.cat([ysy, sets[extra][1]])
     print(f"real: train {len(xtr)}, valid {len(xva)}, test {len(xte)}; rendered crops: train {len(xsy)}, "
           f"select {len(sets['select'][0])}, held-out {len(sets['heldout'][0])} ({time.time() - t0:.0f} s)",
           flush=True)
@@ -287,8 +295,8 @@ def main():
            "seed": a.seed, "lr": a.lr, "fit_on": a.fit_on, "teacher": os.path.basename(a.teacher) if a.teacher else None, "distil_weight": a.distil_weight,
            "cut": a.cut, "stage5": a.stage5, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
            "scene_width": a.scene_width,
-           "rendered_seeds": {"train": TRAIN_SEED, "train_sparse": SPARSE_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
-           "rendered_counts": {"train": a.scene_count, "train_sparse": a.sparse_count, "select": a.select_count, "heldout": a.heldout_count},
+           "rendered_seeds": {"train": TRAIN_SEED, "train_sparse": SPARSE_SEED, "train_lookalike": LOOKALIKE_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
+           "rendered_counts": {"train": a.scene_count, "train_sparse": a.sparse_count, "train_lookalike": a.lookalike_count, "select": a.select_count, "heldout": a.heldout_count},
            "ema": a.ema, "small_post_px": a.small_post_px,
            "threads": a.threads, "train_seconds": round(time.time() - t0, 1),
            "onnx_bytes": os.path.getsize(onnx_path), "figures": figures, "history": history}

@@ -12,8 +12,11 @@
 //! posts of wood, concrete and steel of several widths; and on every field scene gnarled
 //! trunks (`Style::gnarl`, drawn from the scene's stream, so the renderer's seed and every
 //! object after it differ from the scene of the same number drawn before gnarling existed).
-//! Everything comes from the scene's seed,
-//! so a scene set is reproducible. Each scene has a trunk mask and a post mask.
+//! Two shares draw nothing when they are 0 (their default), so the sets of earlier versions
+//! are unchanged: rows that lost most of their vines (`sparse_share`), and rows whose posts
+//! look like the trunks (`lookalike_share`: bark colours, every second or third vine).
+//! Everything comes from the scene's seed, so a scene set is reproducible. Each scene has a
+//! trunk mask and a post mask.
 
 use super::render::{DepthModel, Image, Look, Renderer, Style, scaled};
 use super::robot::RobotModel;
@@ -38,6 +41,11 @@ pub struct SceneOptions {
     /// trunk. At 0 (the default) no draw is made for it, so the sets of earlier versions are
     /// unchanged.
     pub sparse_share: f64,
+    /// Share of scenes whose posts look like the trunks ([`Style::bark_posts`]: bark colours
+    /// and texture, trunk widths) and stand every second or third vine, 0–1: the posts that
+    /// a model trained without them takes for trunks most (near posts in line with trunks of
+    /// their shade; `tools/train/posts_where.py`). At 0 (the default) no draw is made for it.
+    pub lookalike_share: f64,
     /// Field scenes (summer rows, soils and grasses, hard light) or the lab scenes of earlier
     /// versions (exactly the images the one-class models before issue 15 trained on).
     pub kind: SceneKind,
@@ -60,6 +68,7 @@ impl Default for SceneOptions {
             fog_share: 0.25,
             summer_share: 0.5,
             sparse_share: 0.0,
+            lookalike_share: 0.0,
             kind: SceneKind::Field,
         }
     }
@@ -69,6 +78,7 @@ impl Default for SceneOptions {
 pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
     let mut rng = Rng::new(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let u = |r: &mut Rng, a: f64, b: f64| a + (b - a) * r.unit();
+    let lookalike = opt.lookalike_share > 0.0 && rng.unit() < opt.lookalike_share;
     let world = World {
         vines_per_row: 12,
         spacing_m: u(&mut rng, 0.7, 1.3),
@@ -80,6 +90,7 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
             u(&mut rng, 0.0, 0.15)
         },
         posts_every: match opt.kind {
+            _ if lookalike => [2, 3][(rng.unit() * 2.0) as usize % 2],
             SceneKind::Lab => [0, 3, 4, 5, 6][(rng.unit() * 5.0) as usize % 5],
             SceneKind::Field => [0, 2, 3, 4, 5, 6][(rng.unit() * 6.0) as usize % 6],
         },
@@ -131,6 +142,10 @@ pub fn scene(seed: u64, index: u64, opt: &SceneOptions) -> Image {
     let (look, style) = match opt.kind {
         SceneKind::Lab => (look, Style::default()),
         SceneKind::Field => field_look(look, &mut rng, syaw + turn, opt),
+    };
+    let style = Style {
+        bark_posts: lookalike,
+        ..style
     };
     let sensor = DepthModel {
         range_m: 8.0,
@@ -270,113 +285,4 @@ pub fn write_set(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn scenes_are_reproducible_and_show_trunks() {
-        let opt = SceneOptions::default();
-        let (a, b) = (scene(3, 5, &opt), scene(3, 5, &opt));
-        assert_eq!(a.rgb, b.rgb);
-        assert_eq!(a.mask, b.mask);
-        assert_ne!(scene(3, 6, &opt).rgb, a.rgb);
-        // Over a few scenes, trunks are in view and the mask marks them.
-        let trunk_px: usize = (0..8)
-            .map(|i| scene(1, i, &opt).mask.iter().filter(|&&m| m == 255).count())
-            .sum();
-        assert!(trunk_px > 500, "{trunk_px} trunk pixels in 8 scenes");
-    }
-
-    #[test]
-    fn field_scenes_label_posts_and_lab_scenes_are_the_earlier_ones() {
-        let field = SceneOptions::default();
-        let lab = SceneOptions {
-            kind: SceneKind::Lab,
-            ..field
-        };
-        let post_px: usize = (0..16)
-            .map(|i| {
-                scene(2, i, &field)
-                    .post_mask
-                    .iter()
-                    .filter(|&&m| m == 255)
-                    .count()
-            })
-            .sum();
-        assert!(post_px > 200, "{post_px} post pixels in 16 field scenes");
-        // Field scenes add their draws after the lab scene's, so the two differ.
-        assert_ne!(scene(2, 0, &field).rgb, scene(2, 0, &lab).rgb);
-    }
-
-    #[test]
-    fn sparse_rows_keep_their_posts_and_lose_most_trunks() {
-        let field = SceneOptions::default();
-        let sparse = SceneOptions {
-            sparse_share: 1.0,
-            ..field
-        };
-        // Trunk and post pixels of scenes 0–15 drawn with `opt`, each scene drawn once.
-        let count = |opt: &SceneOptions| -> (usize, usize) {
-            let on = |m: &[u8]| m.iter().filter(|&&m| m == 255).count();
-            (0..16)
-                .map(|i| scene(2, i, opt))
-                .fold((0, 0), |(t, p), s| (t + on(&s.mask), p + on(&s.post_mask)))
-        };
-        let ((trunks, _), (sparse_trunks, sparse_posts)) = (count(&field), count(&sparse));
-        assert!(
-            sparse_trunks * 2 < trunks,
-            "trunk pixels: {sparse_trunks} sparse, {trunks} full"
-        );
-        assert!(sparse_posts > 200, "sparse rows keep their posts");
-    }
-
-    /// The checksums of scenes 0–2 of seed 11 (the first of a training set) drawn with `opt`.
-    fn first_of_seed_11(opt: &SceneOptions) -> Vec<u64> {
-        (0..3).map(|i| fnv(&scene(11, i, opt))).collect()
-    }
-
-    /// FNV-1a over a scene's RGB and trunk mask (a checksum stable across Rust versions).
-    fn fnv(img: &Image) -> u64 {
-        img.rgb
-            .iter()
-            .chain(&img.mask)
-            .fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-            })
-    }
-
-    #[test]
-    fn lab_scenes_are_the_one_class_models_training_scenes_bit_for_bit() {
-        // Scenes 0–2 of seed 11, the set of the one-class model shipped before issue 15. The
-        // checksums were taken after issue 15's renderer changes, whose lab scenes were checked
-        // equal to d19de03's (30 scenes, RGB, mask and depth).
-        let got = first_of_seed_11(&SceneOptions {
-            kind: SceneKind::Lab,
-            ..SceneOptions::default()
-        });
-        assert_eq!(got, GOLDEN, "{got:x?}");
-    }
-    const GOLDEN: [u64; 3] = [
-        0x9aa7_e8db_e7bb_f4f0,
-        0xda95_04b4_b624_539a,
-        0x88d7_4191_babf_3c3c,
-    ];
-
-    #[test]
-    fn field_scenes_are_pinned_and_a_zero_sparse_share_draws_nothing() {
-        // Scenes 0–2 of seed 11 at 192 px, the first of the shipped model's training set as
-        // the current renderer draws it (with gnarled trunks). With the gnarl draw left out,
-        // the renderer of this change gave the checksums of the one before it, which came from
-        // the renderer before `sparse_share` existed (4874159): at 0 that option makes no draw.
-        let got = first_of_seed_11(&SceneOptions {
-            width_px: 192,
-            ..SceneOptions::default()
-        });
-        assert_eq!(got, FIELD_GOLDEN, "{got:x?}");
-    }
-    const FIELD_GOLDEN: [u64; 3] = [
-        0xb257_86b9_44a8_a049,
-        0x57f8_e6cb_b7a7_a5f8,
-        0x2fef_53ab_e6b5_e671,
-    ];
-}
+mod tests;

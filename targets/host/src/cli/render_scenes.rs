@@ -43,6 +43,12 @@ pub struct RenderScenesArgs {
     /// posts with few or no trunks. Default 0 (the sets of earlier versions, unchanged).
     #[arg(long, default_value_t = 0.0, value_parser = share)]
     sparse_share: f64,
+    /// Share of scenes whose posts look like the trunks (the vines' bark colours and texture,
+    /// trunk widths, a post every second or third vine), 0–1: what tells them apart is that a
+    /// post is straight, taller and carries no cordon. Default 0 (the sets of earlier
+    /// versions, unchanged).
+    #[arg(long, default_value_t = 0.0, value_parser = share)]
+    lookalike_share: f64,
     /// `field`: summer rows, soils and grasses, hard light (the shipped model's training scenes);
     /// `lab`: the scenes of earlier versions, exactly (the one-class model's before issue 15).
     #[arg(long, value_enum, default_value_t = Kind::Field)]
@@ -74,6 +80,7 @@ pub fn run(a: &RenderScenesArgs) -> Result<(), CliError> {
         fog_share: a.fog_share,
         summer_share: a.summer_share.unwrap_or(0.5),
         sparse_share: a.sparse_share,
+        lookalike_share: a.lookalike_share,
         kind: match a.kind {
             Kind::Field => vinepilot_sim::scenes::SceneKind::Field,
             Kind::Lab => vinepilot_sim::scenes::SceneKind::Lab,

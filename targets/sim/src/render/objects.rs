@@ -32,6 +32,11 @@ pub struct Style {
     /// more and the head up to 15 % thicker (all scaled by the gnarl). Trellis posts stay
     /// straight: in the field, that is much of what tells them from trunks.
     pub gnarl: f64,
+    /// Posts that look like the trunks: weathered brown wood in the trunks' own bark colours
+    /// and texture, 70–130 mm wide (trunks: 70–120 mm), so that what is left to tell them
+    /// apart is what tells them apart in the field: a post is straight, stands 1.9 m tall
+    /// through the canopy and carries no cordon. Overrides `varied_posts`.
+    pub bark_posts: bool,
 }
 
 impl Default for Style {
@@ -42,6 +47,7 @@ impl Default for Style {
             canes: false,
             varied_posts: false,
             gnarl: 0.0,
+            bark_posts: false,
         }
     }
 }
@@ -149,10 +155,18 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
     (out, strands)
 }
 
-/// A trellis post: the lab's wood or galvanised steel, or (varied) wood, concrete or steel
-/// of several widths and finishes.
+/// A trellis post: the lab's wood or galvanised steel, (varied) wood, concrete or steel of
+/// several widths and finishes, or (bark) wood in the trunks' colours.
 fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
-    let (r, albedo, texture) = if !style.varied_posts {
+    let (r, albedo, texture) = if style.bark_posts {
+        // The vine's bark (`build`: tone 0.8–1.2) and its texture; a trunk's radius range.
+        let tone = 0.8 + 0.4 * h(2);
+        (
+            0.035 + 0.03 * h(4),
+            [0.32 * tone, 0.24 * tone, 0.17 * tone],
+            0,
+        )
+    } else if !style.varied_posts {
         let steel = h(1) < 0.5;
         if steel {
             (0.025, [0.55, 0.57, 0.6], 1)
