@@ -14,7 +14,8 @@ stride 16 (`--cut 8`: blocks 0-4), with a light U-Net decoder to stride 4 whose 
 `train` split and on vineyard scenes rendered by vinepilot (`vinepilot render-scenes --kind field`:
 summer canopies with gaps, cordons and canes, gnarled trunks beside straight posts of wood,
 concrete and steel, grass and soils, hard light, fog; seed 11, and seed 13's rows that lost
-most of their vines, `--sparse-count` 500; made on first use with `cargo run`, and drawn again
+most of their vines, `--sparse-count` 500; with `--lookalike-count N`, seed 14's rows whose
+posts look like the trunks, none by default; made on first use with `cargo run`, and drawn again
 when the renderer or the arguments change: `data.render_scenes`). The epoch kept is the one with the best mean of the trunk IoU on
 the real `valid` split and on a rendered selection set (seed 12), less half the selection
 set's share of post pixels called trunk. The rendered held-out set (seed 9001) and the real

@@ -159,7 +159,8 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
 /// several widths and finishes, or (bark) wood in the trunks' colours.
 fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
     let (r, albedo, texture) = if style.bark_posts {
-        // The vine's bark (`build`: tone 0.8–1.2) and its texture; a trunk's radius range.
+        // The vine's bark (`build`: tone 0.8–1.2) and its texture; a straight trunk's radius
+        // range (35–60 mm) and a little more (to 65 mm; gnarled trunks swell by up to 25 %).
         let tone = 0.8 + 0.4 * h(2);
         (
             0.035 + 0.03 * h(4),

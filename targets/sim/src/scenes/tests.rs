@@ -149,10 +149,13 @@ fn lookalike_posts_wear_the_trunks_colours_and_stay_posts() {
         ..field
     };
     let (usual, alike) = (colours(&field), colours(&lookalike));
+    // A post every second or third vine: more post pixels than the usual rows' (posts after
+    // every 2–6 vines or none).
     assert!(
-        alike.2 > 500,
-        "{} post pixels in 16 lookalike scenes",
-        alike.2
+        alike.2 > usual.2 && alike.2 > 500,
+        "post pixels in 16 scenes: {} lookalike, {} usual",
+        alike.2,
+        usual.2
     );
     assert!(
         gap(alike) * 2.0 < gap(usual),
