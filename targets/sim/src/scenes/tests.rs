@@ -97,6 +97,7 @@ fn field_scenes_are_pinned_and_a_zero_sparse_share_draws_nothing() {
     // the current renderer draws it (with gnarled trunks). With the gnarl draw left out,
     // the renderer of this change gave the checksums of the one before it, which came from
     // the renderer before `sparse_share` existed (4874159): at 0 that option makes no draw.
+    // Nor does `lookalike_share` at 0: these checksums held when it was added.
     let got = first_of_seed_11(&SceneOptions {
         width_px: 192,
         ..SceneOptions::default()
