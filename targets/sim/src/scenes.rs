@@ -42,9 +42,10 @@ pub struct SceneOptions {
     /// unchanged.
     pub sparse_share: f64,
     /// Share of scenes whose posts look like the trunks ([`Style::bark_posts`]: bark colours
-    /// and texture, trunk widths) and stand every second or third vine, 0–1: the posts that
-    /// a model trained without them takes for trunks most (near posts in line with trunks of
-    /// their shade; `tools/train/posts_where.py`). At 0 (the default) no draw is made for it.
+    /// and texture, trunk widths) and stand every second or third vine, 0–1: drawn after the
+    /// posts that the shipped model takes for trunks most (near posts in line with trunks of
+    /// their shade; `tools/train/posts_where.py`), which training on them did not mend (the
+    /// model card). At 0 (the default) no draw is made for it.
     pub lookalike_share: f64,
     /// Field scenes (summer rows, soils and grasses, hard light) or the lab scenes of earlier
     /// versions (exactly the images the one-class models before issue 15 trained on).
