@@ -79,10 +79,10 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
             ObjectKind::Vine => {
                 let r = 0.035 + 0.025 * h(1);
                 let (la, lb) = ((h(2) - 0.5) * 0.2, (h(3) - 0.5) * 0.1);
-                let tone = 0.8 + 0.4 * h(4);
+                let tone = bark_tone(h(4));
                 let (lx, ly) = (la * ct - lb * st, la * st + lb * ct);
                 let height = 1.05 + 0.15 * h(5);
-                let bark = [0.32 * tone, 0.24 * tone, 0.17 * tone];
+                let bark = bark(tone);
                 let trunk = Prim {
                     x: t.x,
                     y: t.y,
@@ -155,18 +155,23 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
     (out, strands)
 }
 
+/// A vine's bark tone, 0.8–1.2, from a uniform draw `u` in 0–1 (trunks and bark posts).
+fn bark_tone(u: f64) -> f64 {
+    0.8 + 0.4 * u
+}
+
+/// The bark albedo at `tone` (a vine's trunk, cordon and canes; bark posts).
+fn bark(tone: f64) -> [f64; 3] {
+    [0.32 * tone, 0.24 * tone, 0.17 * tone]
+}
+
 /// A trellis post: the lab's wood or galvanised steel, (varied) wood, concrete or steel of
 /// several widths and finishes, or (bark) wood in the trunks' colours.
 fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
     let (r, albedo, texture) = if style.bark_posts {
-        // The vine's bark (`build`: tone 0.8–1.2) and its texture; a straight trunk's radius
-        // range (35–60 mm) and a little more (to 65 mm; gnarled trunks swell by up to 25 %).
-        let tone = 0.8 + 0.4 * h(2);
-        (
-            0.035 + 0.03 * h(4),
-            [0.32 * tone, 0.24 * tone, 0.17 * tone],
-            0,
-        )
+        // The vine's bark and its texture; a straight trunk's radius range (35–60 mm) and a
+        // little more (to 65 mm; gnarled trunks swell by up to 25 %).
+        (0.035 + 0.03 * h(4), bark(bark_tone(h(2))), 0)
     } else if !style.varied_posts {
         let steel = h(1) < 0.5;
         if steel {
