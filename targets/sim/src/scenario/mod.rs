@@ -232,35 +232,50 @@ impl Scenario {
                 },
             }
         })?;
-        if let Some(f) = s.faults.iter().find(|f| f.at_s > s.max_time_s) {
-            let at = text.find("at_s").map_or((0, 0), |i| line_col(text, i));
+        if let Some((key, message)) = s.across_fields() {
+            let at = text.find(key).map_or((0, 0), |i| line_col(text, i));
             return Err(ScenarioError {
                 file: file.to_string(),
                 line: at.0,
                 column: at.1,
-                message: format!(
+                message,
+            });
+        }
+        Ok(s)
+    }
+
+    /// What no single field can say is wrong: the key to point at and the message.
+    fn across_fields(&self) -> Option<(&'static str, String)> {
+        if let Some(f) = self.faults.iter().find(|f| f.at_s > self.max_time_s) {
+            return Some((
+                "at_s",
+                format!(
                     "a {:?} fault at_s = {} s would never fire: the trial stops at max_time_s = {} s",
                     f.kind,
                     limits::show(f.at_s),
-                    limits::show(s.max_time_s)
+                    limits::show(self.max_time_s)
                 ),
-            });
+            ));
         }
-        let w = &s.world;
+        let w = &self.world;
         if w.jitter_m * 2.0 >= w.spacing_m {
-            let at = text.find("jitter_m").map_or((0, 0), |i| line_col(text, i));
-            return Err(ScenarioError {
-                file: file.to_string(),
-                line: at.0,
-                column: at.1,
-                message: format!(
+            return Some((
+                "jitter_m",
+                format!(
                     "jitter_m ({} m) must be less than half of spacing_m ({} m), so that neighbouring vines cannot swap places",
                     limits::show(w.jitter_m),
                     limits::show(w.spacing_m)
                 ),
-            });
+            ));
         }
-        Ok(s)
+        // The oracle draws nothing, so a style would be ignored without a word.
+        if self.camera.detector == DetectorKind::Oracle && !self.camera.render_style.is_lab() {
+            return Some((
+                "render_style",
+                "render_style = \"field\" is how the `render` detector draws the world, and this scenario's detector is `oracle`, which draws nothing: set detector = \"render\" or drop render_style".to_string(),
+            ));
+        }
+        None
     }
 
     /// Checks that `trials` trials of this scenario are work of a bounded size: a trial
@@ -332,58 +347,4 @@ impl Scenario {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_built_in_parses_and_is_named_after_its_file() {
-        for (name, text) in BUILT_IN {
-            let s = Scenario::parse(text, name).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(&s.name, name);
-            assert!(!s.description.is_empty(), "{name} has no description");
-        }
-        assert!(BUILT_IN.iter().any(|(n, _)| *n == DEFAULT));
-    }
-
-    #[test]
-    fn errors_name_file_line_and_column() {
-        let bad = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacing_m = -0.8\n";
-        let e = Scenario::parse(bad, "x.toml").unwrap_err();
-        assert_eq!((e.line, e.column), (5, 13), "{e}");
-        assert!(
-            e.to_string().starts_with(
-                "x.toml:5:13: spacing_m must be a finite number from 0.2 to 10 metres, got -0.8"
-            ),
-            "{e}"
-        );
-        let unknown = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacin_m = 0.8\n";
-        let e = Scenario::parse(unknown, "y.toml").unwrap_err();
-        assert_eq!(e.line, 5, "{e}");
-        assert!(e.message.contains("unknown field `spacin_m`"), "{e}");
-        let syntax = "schema = 1\nname = \"x\nrobot = 3\n";
-        let e = Scenario::parse(syntax, "z.toml").unwrap_err();
-        assert_eq!(e.line, 2, "{e}");
-        let e = Scenario::parse("schema = 2\nname = \"x\"\nrobot = \"aliengo\"\n", "s.toml")
-            .unwrap_err();
-        assert!(e.message.contains("schema must be 1"), "{e}");
-        let e =
-            Scenario::parse("schema = 1\nname = \"x\"\nrobot = \"spot\"\n", "r.toml").unwrap_err();
-        assert_eq!((e.line, e.column), (3, 9), "{e}");
-        assert!(!e.to_string().contains('\n'), "one line: {e}");
-        let style =
-            "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\nrender_style = \"fild\"\n";
-        let e = Scenario::parse(style, "t.toml").unwrap_err();
-        assert_eq!((e.line, e.column), (5, 16), "{e}");
-        assert!(e.message.contains("`lab` or `field`"), "{e}");
-        assert!(!e.to_string().contains('\n'), "one line: {e}");
-    }
-
-    #[test]
-    fn missing_files_say_where_to_look() {
-        let e = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
-        assert!(
-            e.message.contains("`vinepilot scenarios` lists them"),
-            "{e}"
-        );
-    }
-}
+mod tests;

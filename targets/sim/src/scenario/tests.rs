@@ -1,0 +1,62 @@
+//! Tests of scenario parsing: the built-ins, and errors that name file, line and column.
+
+use super::*;
+
+#[test]
+fn every_built_in_parses_and_is_named_after_its_file() {
+    for (name, text) in BUILT_IN {
+        let s = Scenario::parse(text, name).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(&s.name, name);
+        assert!(!s.description.is_empty(), "{name} has no description");
+    }
+    assert!(BUILT_IN.iter().any(|(n, _)| *n == DEFAULT));
+}
+
+#[test]
+fn errors_name_file_line_and_column() {
+    let bad = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacing_m = -0.8\n";
+    let e = Scenario::parse(bad, "x.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (5, 13), "{e}");
+    assert!(
+        e.to_string().starts_with(
+            "x.toml:5:13: spacing_m must be a finite number from 0.2 to 10 metres, got -0.8"
+        ),
+        "{e}"
+    );
+    let unknown = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[world]\nspacin_m = 0.8\n";
+    let e = Scenario::parse(unknown, "y.toml").unwrap_err();
+    assert_eq!(e.line, 5, "{e}");
+    assert!(e.message.contains("unknown field `spacin_m`"), "{e}");
+    let syntax = "schema = 1\nname = \"x\nrobot = 3\n";
+    let e = Scenario::parse(syntax, "z.toml").unwrap_err();
+    assert_eq!(e.line, 2, "{e}");
+    let e =
+        Scenario::parse("schema = 2\nname = \"x\"\nrobot = \"aliengo\"\n", "s.toml").unwrap_err();
+    assert!(e.message.contains("schema must be 1"), "{e}");
+    let e = Scenario::parse("schema = 1\nname = \"x\"\nrobot = \"spot\"\n", "r.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (3, 9), "{e}");
+    assert!(!e.to_string().contains('\n'), "one line: {e}");
+    let style =
+        "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\nrender_style = \"fild\"\n";
+    let e = Scenario::parse(style, "t.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (5, 16), "{e}");
+    assert!(e.message.contains("`lab` or `field`"), "{e}");
+    assert!(!e.to_string().contains('\n'), "one line: {e}");
+    let oracle =
+        "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\nrender_style = \"field\"\n";
+    let e = Scenario::parse(oracle, "o.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (5, 1), "{e}");
+    assert!(e.message.contains("detector is `oracle`"), "{e}");
+    let render = oracle.replace("[camera]\n", "[camera]\ndetector = \"render\"\n");
+    let s = Scenario::parse(&render, "r.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.camera.render_style, RenderStyle::Field);
+}
+
+#[test]
+fn missing_files_say_where_to_look() {
+    let e = Scenario::load("/nonexistent/scenario.toml").unwrap_err();
+    assert!(
+        e.message.contains("`vinepilot scenarios` lists them"),
+        "{e}"
+    );
+}
