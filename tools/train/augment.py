@@ -26,15 +26,16 @@ def rescale(x, y, g):
     return F.pad(xs[None], pad, mode="replicate")[0], F.pad(ys[None], pad, mode="replicate")[0]
 
 
-def rotate(x, y, g, max_deg=12.0):
-    """Random rotation of up to max_deg degrees (a leaning trunk, a tilted camera); the corners
-    are filled by edge replication."""
+def rotate(x, y, g, max_deg=12.0, fill="border"):
+    """Random rotation by an angle drawn uniformly from ±max_deg degrees (a leaning trunk, a
+    tilted camera). The corners are filled by edge replication (`fill="border"`) or left black,
+    as background (`fill="zeros"`: the photographs' own rotated images have black corners)."""
     a = float((torch.rand(1, generator=g) * 2 - 1) * max_deg) * 3.14159265 / 180.0
     c, s_ = torch.cos(torch.tensor(a)), torch.sin(torch.tensor(a))
     theta = torch.tensor([[c, -s_, 0.0], [s_, c, 0.0]], dtype=torch.float32)[None]
     grid = F.affine_grid(theta, [1, 1, *x.shape[-2:]], align_corners=False)
-    xr = F.grid_sample(x[None], grid, mode="bilinear", padding_mode="border", align_corners=False)[0]
-    yr = F.grid_sample(y[None], grid, mode="bilinear", padding_mode="border", align_corners=False)[0]
+    xr = F.grid_sample(x[None], grid, mode="bilinear", padding_mode=fill, align_corners=False)[0]
+    yr = F.grid_sample(y[None], grid, mode="bilinear", padding_mode=fill, align_corners=False)[0]
     return xr, (yr > 0.5).float()
 
 
@@ -77,7 +78,12 @@ def copy_paste(x, y, xs, ys, g):
     return x * (1 - paste_mask) + paste_img * paste_mask, y
 
 
-def augment(x, y, g, scale=False, strong=False):
+def augment(x, y, g, scale=False, strong=False, rotate_deg=0.0):
+    """The training augmentation of one image. `rotate_deg` > 0: on half the draws, first a
+    rotation by up to ±rotate_deg degrees with black corners (`rotate`); at 0 nothing is drawn
+    for it, so the draws of the rest are as without it."""
+    if rotate_deg > 0 and torch.rand(1, generator=g) < 0.5:
+        x, y = rotate(x, y, g, rotate_deg, fill="zeros")
     if scale and torch.rand(1, generator=g) < 0.5:
         x, y = rescale(x, y, g)
     if strong and torch.rand(1, generator=g) < 0.5:

@@ -110,6 +110,11 @@ def main():
     ap.add_argument("--epochs", type=int, default=300)
     ap.add_argument("--strong-aug", action="store_true",
                     help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
+    ap.add_argument("--rotate-real", type=float, default=0.0, metavar="DEG",
+                    help="rotate half the real training images by an angle drawn from ±DEG degrees, "
+                         "corners black (0..90; 0: off, the shipped model). A third of the photographs' "
+                         "trunks lean more than 30 degrees from the vertical; the rendered crops are "
+                         "never rotated (the robot's camera is upright)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--scenes", default="target/train-scenes",
                     help="cache folder of the rendered sets (train/, select/, heldout/ inside)")
@@ -170,6 +175,8 @@ def main():
     if min(a.scene_count, a.select_count, a.heldout_count) < 1 or min(a.sparse_count, a.lookalike_count) < 0:
         ap.error("--scene-count, --select-count and --heldout-count must be at least 1, "
                  "--sparse-count and --lookalike-count at least 0")
+    if not 0.0 <= a.rotate_real <= 90.0:
+        ap.error(f"--rotate-real is an angle in degrees, 0..90 (got {a.rotate_real})")
     if not 0.0 <= a.copy_paste <= 1.0:
         ap.error(f"--copy-paste is a share of the images, 0..1 (got {a.copy_paste})")
     if a.post_weight <= 0 or a.synthetic_per_real < 0:
@@ -239,7 +246,8 @@ def main():
                 real = j < len(xtr)
                 if real and torch.rand(1, generator=g) < a.copy_paste:
                     x, y = augment.copy_paste(x, y, xtr, ytr, g)
-                x, y = augment.augment(x, y, g, scale=True, strong=a.strong_aug)
+                x, y = augment.augment(x, y, g, scale=True, strong=a.strong_aug,
+                                       rotate_deg=a.rotate_real if real else 0.0)
                 batch.append((x, y, not real))
             bx = torch.stack([b[0] for b in batch])
             by = torch.stack([b[1] for b in batch])
@@ -294,7 +302,7 @@ def main():
     liteseg.write_reference(os.path.join(a.out, "trunk-seg.reference.bin"), x, y)
     out = {"params": sum(p.numel() for p in model.parameters()), "epochs": a.epochs, "kept_epoch": best_ep,
            "seed": a.seed, "lr": a.lr, "fit_on": a.fit_on, "teacher": os.path.basename(a.teacher) if a.teacher else None, "distil_weight": a.distil_weight,
-           "cut": a.cut, "stage5": a.stage5, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
+           "cut": a.cut, "stage5": a.stage5, "dec": a.dec, "subpixel": a.subpixel, "fuse_convs": a.fuse_convs, "strong_aug": a.strong_aug, "rotate_real_deg": a.rotate_real, "post_weight": a.post_weight, "copy_paste": a.copy_paste, "synthetic_per_real": a.synthetic_per_real,
            "scene_width": a.scene_width,
            "rendered_seeds": {"train": TRAIN_SEED, "train_sparse": SPARSE_SEED, "train_lookalike": LOOKALIKE_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
            "rendered_counts": {"train": a.scene_count, "train_sparse": a.sparse_count, "train_lookalike": a.lookalike_count, "select": a.select_count, "heldout": a.heldout_count},
