@@ -112,8 +112,7 @@ def main():
                     help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
     ap.add_argument("--rotate-real", type=float, default=0.0, metavar="DEG",
                     help="rotate half the real training images by an angle drawn from ±DEG degrees, "
-                         "corners black (0..90; 0: off, the shipped model). A third of the photographs' "
-                         "trunks lean more than 30 degrees from the vertical; the rendered crops are "
+                         "corners black (0..90; 0: off, the shipped model); the rendered crops are "
                          "never rotated (the robot's camera is upright)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--scenes", default="target/train-scenes",

@@ -201,6 +201,26 @@ fn key_before(text: &str, at: usize) -> Option<&str> {
     .then_some(key)
 }
 
+/// The byte offset of the `nth` (from 0) line of `text` that sets `key` (`key =` after
+/// blanks), or of the first if there are fewer: a comment or a string that names the key is
+/// not it. (Each fault sets its own `at_s`, so the nth fault's is the nth such line.)
+fn key_line(text: &str, key: &str, nth: usize) -> Option<usize> {
+    let mut at = 0;
+    let mut lines = text.split_inclusive('\n').filter_map(|line| {
+        let start = at;
+        at += line.len();
+        let rest = line.trim_start().strip_prefix(key)?;
+        rest.trim_start()
+            .starts_with('=')
+            .then_some(start + line.len() - line.trim_start().len())
+    });
+    let first = lines.next()?;
+    Some(match nth {
+        0 => first,
+        _ => lines.nth(nth - 1).unwrap_or(first),
+    })
+}
+
 /// 1-based line and column of byte `offset` in `text`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -214,7 +234,8 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 impl Scenario {
     /// Parses scenario `text` read from `file` (used in error messages), then checks what
-    /// no single field can: the world must be physically sensible.
+    /// no single field can ([`Self::across_fields`]): the world must be physically sensible,
+    /// every fault must fire, and a render style needs the detector that renders.
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let s = toml::from_str::<Scenario>(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
@@ -232,8 +253,11 @@ impl Scenario {
                 },
             }
         })?;
-        if let Some((key, message)) = s.across_fields() {
-            let at = text.find(key).map_or((0, 0), |i| line_col(text, i));
+        if let Some((key, nth, message)) = s.across_fields() {
+            // A key set inside an inline table is not at a line's start: then its first mention.
+            let at = key_line(text, key, nth)
+                .or_else(|| text.find(key))
+                .map_or((0, 0), |i| line_col(text, i));
             return Err(ScenarioError {
                 file: file.to_string(),
                 line: at.0,
@@ -244,11 +268,14 @@ impl Scenario {
         Ok(s)
     }
 
-    /// What no single field can say is wrong: the key to point at and the message.
-    fn across_fields(&self) -> Option<(&'static str, String)> {
-        if let Some(f) = self.faults.iter().find(|f| f.at_s > self.max_time_s) {
+    /// What no single field can say is wrong: the key to point at, which of its lines (0:
+    /// the first; [`key_line`]) and the message.
+    fn across_fields(&self) -> Option<(&'static str, usize, String)> {
+        let late = self.faults.iter().position(|f| f.at_s > self.max_time_s);
+        if let Some((i, f)) = late.map(|i| (i, &self.faults[i])) {
             return Some((
                 "at_s",
+                i,
                 format!(
                     "a {:?} fault at_s = {} s would never fire: the trial stops at max_time_s = {} s",
                     f.kind,
@@ -261,6 +288,7 @@ impl Scenario {
         if w.jitter_m * 2.0 >= w.spacing_m {
             return Some((
                 "jitter_m",
+                0,
                 format!(
                     "jitter_m ({} m) must be less than half of spacing_m ({} m), so that neighbouring vines cannot swap places",
                     limits::show(w.jitter_m),
@@ -272,6 +300,7 @@ impl Scenario {
         if self.camera.detector == DetectorKind::Oracle && !self.camera.render_style.is_lab() {
             return Some((
                 "render_style",
+                0,
                 "render_style = \"field\" is how the `render` detector draws the world, and this scenario's detector is `oracle`, which draws nothing: set detector = \"render\" or drop render_style".to_string(),
             ));
         }

@@ -42,14 +42,6 @@ fn errors_name_file_line_and_column() {
     assert_eq!((e.line, e.column), (5, 16), "{e}");
     assert!(e.message.contains("`lab` or `field`"), "{e}");
     assert!(!e.to_string().contains('\n'), "one line: {e}");
-    let oracle =
-        "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\nrender_style = \"field\"\n";
-    let e = Scenario::parse(oracle, "o.toml").unwrap_err();
-    assert_eq!((e.line, e.column), (5, 1), "{e}");
-    assert!(e.message.contains("detector is `oracle`"), "{e}");
-    let render = oracle.replace("[camera]\n", "[camera]\ndetector = \"render\"\n");
-    let s = Scenario::parse(&render, "r.toml").unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(s.camera.render_style, RenderStyle::Field);
 }
 
 #[test]
@@ -59,4 +51,22 @@ fn missing_files_say_where_to_look() {
         e.message.contains("`vinepilot scenarios` lists them"),
         "{e}"
     );
+}
+
+#[test]
+fn checks_across_fields_point_at_the_key_not_at_a_comment() {
+    // The field style needs the detector that renders; a comment naming the key is skipped.
+    let oracle = "# render_style = \"field\" is what this tries\nschema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\n  render_style = \"field\"\n";
+    let e = Scenario::parse(oracle, "o.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (6, 3), "{e}");
+    assert!(e.message.contains("detector is `oracle`"), "{e}");
+    assert!(!e.to_string().contains('\n'), "one line: {e}");
+    let render = oracle.replace("[camera]\n", "[camera]\ndetector = \"render\"\n");
+    let s = Scenario::parse(&render, "r.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.camera.render_style, RenderStyle::Field);
+    // The fault that would never fire is the second one: its own line is named.
+    let late = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\nmax_time_s = 100\n[[faults]]\nkind = \"estop\"\nat_s = 10\n[[faults]]\nkind = \"estop\"\nat_s = 200\n";
+    let e = Scenario::parse(late, "f.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (10, 1), "{e}");
+    assert!(e.message.contains("at_s = 200 s would never fire"), "{e}");
 }
