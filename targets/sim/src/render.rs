@@ -139,14 +139,26 @@ enum Class {
     Other,
 }
 
+/// How a primitive's surface varies its albedo (`shade`).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Texture {
+    /// A vine's bark (trunks; the posts that look like them).
+    Bark,
+    /// Smooth: steel, concrete, the lab's posts, balls.
+    Smooth,
+    /// Leaves; they cast no leaf shade on themselves.
+    Leaves,
+    /// Wood grain (the field's wooden posts).
+    Grain,
+}
+
 #[derive(Clone, Copy)]
 struct Prim {
     x: f64,
     y: f64,
     shape: Shape,
     albedo: [f64; 3],
-    /// Texture: 0 = bark, 1 = smooth (post, ball), 2 = leaves, 3 = wood grain (posts).
-    texture: u8,
+    texture: Texture,
     class: Class,
     /// Share of the surface that is a gap (leaves), 0–1; 0 = solid.
     gaps: f64,

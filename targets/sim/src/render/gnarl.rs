@@ -81,7 +81,7 @@ pub(super) fn gnarled(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::Class;
+    use crate::render::{Class, Texture};
 
     /// The axis of cylinder piece `p` at height `z` (m).
     fn axis(p: &Prim, z: f64) -> (f64, f64) {
@@ -115,7 +115,7 @@ mod tests {
                     ly: -0.03,
                 },
                 albedo: [0.3, 0.2, 0.1],
-                texture: 0,
+                texture: Texture::Bark,
                 class: Class::Trunk,
                 gaps: 0.0,
                 seed,

@@ -10,7 +10,7 @@
 //! concrete or steel in several widths, and gnarled trunks (bent, swelling pieces) beside
 //! posts that stay straight.
 
-use super::{Class, Prim, Shape, Strand, hash};
+use super::{Class, Prim, Shape, Strand, Texture, hash};
 use crate::scenario::{ObjectKind, RenderStyle};
 use crate::world::Thing;
 
@@ -94,7 +94,7 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                         ly,
                     },
                     albedo: bark,
-                    texture: 0,
+                    texture: Texture::Bark,
                     class: Class::Trunk,
                     gaps: 0.0,
                     seed: s,
@@ -123,7 +123,7 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                         z: 1.45 + 0.1 * h(10),
                     },
                     albedo: [0.18, 0.36 + 0.1 * h(11), 0.12],
-                    texture: 2,
+                    texture: Texture::Leaves,
                     class: Class::Other,
                     gaps: style.leaf_gaps,
                     seed: s,
@@ -145,7 +145,7 @@ pub(super) fn build(things: &[Thing], seed: u64, style: &Style) -> (Vec<Prim>, V
                     z: 0.2,
                 },
                 albedo: [0.8, 0.08, 0.06],
-                texture: 1,
+                texture: Texture::Smooth,
                 class: Class::Trunk,
                 gaps: 0.0,
                 seed: s,
@@ -171,13 +171,13 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
     let (r, albedo, texture) = if style.bark_posts {
         // The vine's bark and its texture; a straight trunk's radius range (35–60 mm) and a
         // little more (to 65 mm; gnarled trunks swell by up to 25 %).
-        (0.035 + 0.03 * h(4), bark(bark_tone(h(2))), 0)
+        (0.035 + 0.03 * h(4), bark(bark_tone(h(2))), Texture::Bark)
     } else if !style.varied_posts {
         let steel = h(1) < 0.5;
         if steel {
-            (0.025, [0.55, 0.57, 0.6], 1)
+            (0.025, [0.55, 0.57, 0.6], Texture::Smooth)
         } else {
-            (0.04, [0.5, 0.44, 0.36], 1)
+            (0.04, [0.5, 0.44, 0.36], Texture::Smooth)
         }
     } else {
         let k = h(1);
@@ -190,13 +190,13 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
                 (0.38 + 0.02 * brown) * tone,
                 (0.33 - 0.06 * brown) * tone,
             ];
-            (0.03 + 0.035 * h(4), c, 3)
+            (0.03 + 0.035 * h(4), c, Texture::Grain)
         } else if k < 0.7 {
             // Concrete: light grey, 80–120 mm (square in life; a cylinder here).
             (
                 0.04 + 0.02 * h(4),
                 [0.62 * tone, 0.61 * tone, 0.58 * tone],
-                1,
+                Texture::Smooth,
             )
         } else {
             // Steel: galvanised, or painted dark; 36–60 mm.
@@ -206,7 +206,7 @@ fn post(t: &Thing, s: u64, h: &dyn Fn(i64) -> f64, style: &Style) -> Prim {
             } else {
                 [0.55 * tone, 0.57 * tone, 0.6 * tone]
             };
-            (0.018 + 0.012 * h(4), c, 1)
+            (0.018 + 0.012 * h(4), c, Texture::Smooth)
         }
     };
     Prim {
@@ -246,7 +246,7 @@ fn summer_clumps(out: &mut Vec<Prim>, t: &Thing, i: usize, seed: u64, s: u64, st
                 z: 0.5 + 1.3 * h(5),
             },
             albedo: [0.12 + 0.1 * h(6), 0.3 + 0.18 * h(7), 0.08 + 0.08 * h(8)],
-            texture: 2,
+            texture: Texture::Leaves,
             class: Class::Other,
             gaps: style.leaf_gaps,
             seed: s ^ (k as u64 + 1),

@@ -5,7 +5,9 @@
 //! post masks.
 
 use super::draw::{FIRST_PRIM, Frame, GROUND, SKY, Visible, is_gap};
-use super::{Class, DepthModel, Image, Look, Prim, Shape, dot, intersect, noise, normalise};
+use super::{
+    Class, DepthModel, Image, Look, Prim, Shape, Texture, dot, intersect, noise, normalise,
+};
 use crate::rng::Rng;
 
 /// True if the ground point (`x`, `y`) is in the shadow of one of `prims`.
@@ -141,23 +143,26 @@ pub(super) fn shade(
                     let pr = &prims[own];
                     let nrm = normal[i];
                     let tex = match pr.texture {
-                        0 => {
+                        Texture::Bark => {
                             let ang = nrm[1].atan2(nrm[0]);
                             0.7 + 0.5 * noise(ang * 3.0, p[2] * 14.0, pr.seed)
                         }
-                        2 => 0.6 + 0.7 * noise(p[0] * 18.0, p[2] * 18.0 + p[1] * 18.0, pr.seed),
-                        3 => {
+                        Texture::Leaves => {
+                            0.6 + 0.7 * noise(p[0] * 18.0, p[2] * 18.0 + p[1] * 18.0, pr.seed)
+                        }
+                        Texture::Grain => {
                             let ang = nrm[1].atan2(nrm[0]);
                             0.8 + 0.35 * noise(ang * 9.0, p[2] * 1.5, pr.seed)
                         }
-                        _ => 0.95 + 0.1 * noise(p[2] * 4.0, 0.0, pr.seed),
+                        Texture::Smooth => 0.95 + 0.1 * noise(p[2] * 4.0, 0.0, pr.seed),
                     };
                     match pr.class {
                         Class::Trunk => mask[i] = 255,
                         Class::Post => post_mask[i] = 255,
                         Class::Other => {}
                     }
-                    let shadowed = pr.texture != 2 && under_leaves(prims, own, p, f.sun);
+                    let shadowed =
+                        pr.texture != Texture::Leaves && under_leaves(prims, own, p, f.sun);
                     // (Only a summer canopy's gapped leaves shade the wood under them; the
                     // lab scenes' sparse canopy does not, as in earlier versions.)
                     let l = lit(nrm, shadowed) * tex;

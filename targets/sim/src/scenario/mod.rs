@@ -271,8 +271,8 @@ impl Scenario {
     /// What no single field can say is wrong: the key to point at, which of its lines (0:
     /// the first; [`key_line`]) and the message.
     fn across_fields(&self) -> Option<(&'static str, usize, String)> {
-        let late = self.faults.iter().position(|f| f.at_s > self.max_time_s);
-        if let Some((i, f)) = late.map(|i| (i, &self.faults[i])) {
+        let mut faults = self.faults.iter().enumerate();
+        if let Some((i, f)) = faults.find(|(_, f)| f.at_s > self.max_time_s) {
             return Some((
                 "at_s",
                 i,
