@@ -10,6 +10,7 @@ mod check;
 mod faults;
 pub mod limits;
 mod parts;
+mod unread;
 
 pub use faults::{Fault, FaultKind, ObservationFaults, PoseFaults, SensorFaults};
 pub use parts::{
@@ -235,7 +236,8 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 impl Scenario {
     /// Parses scenario `text` read from `file` (used in error messages), then checks what
     /// no single field can ([`Self::across_fields`]): the world must be physically sensible,
-    /// every fault must fire, and a render style needs the detector that renders.
+    /// every fault must fire, and a render style needs the detector that renders; nor may
+    /// `[camera]` set a key that its detector does not read ([`unread`]).
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let s = toml::from_str::<Scenario>(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
@@ -253,7 +255,10 @@ impl Scenario {
                 },
             }
         })?;
-        if let Some((key, nth, message)) = s.across_fields() {
+        let found = s
+            .across_fields()
+            .or_else(|| unread::unread_camera_key(text, s.camera.detector).map(|(k, m)| (k, 0, m)));
+        if let Some((key, nth, message)) = found {
             // A key set inside an inline table is not at a line's start: then its first mention.
             let at = key_line(text, key, nth)
                 .or_else(|| text.find(key))

@@ -64,6 +64,14 @@ fn checks_across_fields_point_at_the_key_not_at_a_comment() {
     let render = oracle.replace("[camera]\n", "[camera]\ndetector = \"render\"\n");
     let s = Scenario::parse(&render, "r.toml").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.camera.render_style, RenderStyle::Field);
+    // A key the detector would not read is refused at the line that sets it.
+    let unread = format!("{render}# miss_prob is the oracle's\nmiss_prob = 0.2\n");
+    let e = Scenario::parse(&unread, "u.toml").unwrap_err();
+    assert_eq!((e.line, e.column), (9, 1), "{e}");
+    assert!(
+        e.message.contains("read by the `oracle` detector only"),
+        "{e}"
+    );
     // The fault that would never fire is the second one: its own line is named.
     let late = "schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\nmax_time_s = 100\n[[faults]]\nkind = \"estop\"\nat_s = 10\n[[faults]]\nkind = \"estop\"\nat_s = 200\n";
     let e = Scenario::parse(late, "f.toml").unwrap_err();
