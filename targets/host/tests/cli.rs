@@ -9,15 +9,18 @@ fn vinepilot(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("vinepilot-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A scratch folder for one test, removed when it is dropped (the test passed or failed).
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("vinepilot-cli-{name}-"))
+        .tempdir()
+        .expect("a scratch folder")
 }
 
 #[test]
 fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
-    let d = scratch("bad");
+    let tmp = scratch("bad");
+    let d = tmp.path();
     let cases = [
         (
             "syntax.toml",
@@ -68,7 +71,8 @@ fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
 
 #[test]
 fn a_run_writes_the_report_and_the_map() {
-    let d = scratch("good");
+    let tmp = scratch("good");
+    let d = tmp.path();
     let out = vinepilot(&[
         "sim",
         "--scenario",
@@ -104,7 +108,8 @@ fn a_run_writes_the_report_and_the_map() {
 /// names what was wrong; nothing panics.
 #[test]
 fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
-    let d = scratch("every");
+    let tmp = scratch("every");
+    let d = tmp.path();
     let missing = d.join("missing.png");
     let m = missing.to_str().unwrap();
     let out = d.join("out");

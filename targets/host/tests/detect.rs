@@ -9,10 +9,12 @@ fn vinepilot(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vinepilot-detect-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A scratch folder for one test, removed when it is dropped (the test passed or failed).
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("vinepilot-detect-{name}-"))
+        .tempdir()
+        .expect("a scratch folder")
 }
 
 /// 64x48: grey background at 3 m; a red ball in columns 10..=17, rows 20..=35 at 1.5 m; another
@@ -46,8 +48,9 @@ fn scene(d: &Path) -> (PathBuf, PathBuf, PathBuf) {
 
 #[test]
 fn finds_both_balls_with_their_depth_and_position() {
-    let d = scratch("ok");
-    let (r, dp, c) = scene(&d);
+    let tmp = scratch("ok");
+    let d = tmp.path();
+    let (r, dp, c) = scene(d);
     let out = d.join("out");
     let o = vinepilot(&[
         "detect",
@@ -117,8 +120,9 @@ fn finds_both_balls_with_their_depth_and_position() {
 
 #[test]
 fn bad_inputs_are_clear_errors_with_exit_code_2() {
-    let d = scratch("bad");
-    let (r, dp, c) = scene(&d);
+    let tmp = scratch("bad");
+    let d = tmp.path();
+    let (r, dp, c) = scene(d);
     let (r, dp, c) = (
         r.to_str().unwrap().to_string(),
         dp.to_str().unwrap().to_string(),
@@ -219,8 +223,9 @@ fn write_npy(path: &Path, depth_m: &[f32], w: usize, h: usize) {
 
 #[test]
 fn float_depth_in_metres_gives_the_same_trunks_as_16_bit_millimetres() {
-    let d = scratch("npy");
-    let (r, dp, c) = scene(&d);
+    let tmp = scratch("npy");
+    let d = tmp.path();
+    let (r, dp, c) = scene(d);
     let mm = image::open(&dp).unwrap().into_luma16();
     let metres: Vec<f32> = mm.pixels().map(|p| p.0[0] as f32 / 1000.0).collect();
     let npy = d.join("depth.npy");
@@ -284,8 +289,9 @@ fn float_depth_in_metres_gives_the_same_trunks_as_16_bit_millimetres() {
 
 #[test]
 fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
-    let d = scratch("badmodel");
-    let (r, dp, c) = scene(&d);
+    let tmp = scratch("badmodel");
+    let d = tmp.path();
+    let (r, dp, c) = scene(d);
     let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
     for (flag, model, want) in [
         (
@@ -341,8 +347,9 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
 
 #[test]
 fn detect_runs_a_yolo_export() {
-    let d = scratch("yolo");
-    let (r, dp, c) = scene(&d);
+    let tmp = scratch("yolo");
+    let d = tmp.path();
+    let (r, dp, c) = scene(d);
     let out = d.join("out");
     let model = concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -85,10 +85,12 @@ prop_compose! {
     }
 }
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("vinepilot-prop-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A scratch folder for one test, removed when it is dropped (the test passed or failed).
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("vinepilot-prop-{name}-"))
+        .tempdir()
+        .expect("a scratch folder")
 }
 
 fn cases(default: u32) -> u32 {
@@ -103,7 +105,8 @@ proptest! {
 
     #[test]
     fn a_scenario_runs_or_is_refused_as_the_reader_says(text in scenario()) {
-        let d = scratch("sc");
+        let tmp = scratch("sc");
+        let d = tmp.path();
         let file = d.join("p.toml");
         std::fs::write(&file, &text).unwrap();
         let out = d.join("out");
@@ -150,8 +153,9 @@ proptest! {
         cx in around(0.0, 64.0), cy in around(0.0, 48.0),
         yaml in any::<bool>(),
     ) {
-        let d = scratch("cam");
-        frame(&d);
+        let tmp = scratch("cam");
+        let d = tmp.path();
+        frame(d);
         let k = [t(fx), "0".into(), t(cx), "0".into(), t(fy), t(cy), "0".into(), "0".into(), "1".into()];
         let (name, text) = if yaml {
             ("cam.yaml", format!("width: {w}\nheight: {h}\nK: [{}]\n", k.join(", ").replace("nan", ".nan").replace("inf", ".inf")))

@@ -5,8 +5,11 @@ use vinepilot::perception::onnx::OnnxSegmenter;
 
 #[test]
 fn bad_models_are_clear_errors() {
-    let d = std::env::temp_dir().join(format!("vinepilot-model-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let tmp = tempfile::Builder::new()
+        .prefix("vinepilot-model-")
+        .tempdir()
+        .expect("a scratch folder");
+    let d = tmp.path();
     let corrupt = d.join("corrupt.onnx");
     std::fs::write(&corrupt, b"this is not a protobuf").unwrap();
     let e = OnnxSegmenter::from_path(&corrupt).err().unwrap();

@@ -54,8 +54,11 @@ fn the_replay_of_a_recorded_trial_is_the_live_run() {
 
 #[test]
 fn sim_record_then_replay_from_the_command_line() {
-    let d = std::env::temp_dir().join(format!("vinepilot-vplog-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let tmp = tempfile::Builder::new()
+        .prefix("vinepilot-vplog-")
+        .tempdir()
+        .expect("a scratch folder");
+    let d = tmp.path();
     let (log, cmds) = (d.join("run.vplog"), d.join("run.cmds"));
     let (ls, cs) = (log.to_str().unwrap(), cmds.to_str().unwrap());
     let out = d.join("out");
@@ -126,7 +129,11 @@ fn corrupted_logs_are_one_line_errors_with_exit_code_2() {
         ),
         ("small.vplog", ""),
     ];
-    let out = std::env::temp_dir().join(format!("vinepilot-vplog-bad-{}.cmds", std::process::id()));
+    let tmp = tempfile::Builder::new()
+        .prefix("vinepilot-vplog-bad-")
+        .tempdir()
+        .expect("a scratch folder");
+    let out = tmp.path().join("replayed.cmds");
     for (name, msg) in cases {
         let p = dir.join(name);
         let o = vinepilot(&[
