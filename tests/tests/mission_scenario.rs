@@ -271,3 +271,47 @@ fn a_table_full_of_confirmed_trunks_says_so_in_a_status() {
     assert_eq!(reports.len(), 1, "one report per episode: {reports:?}");
     assert!(reports[0].1 > 0);
 }
+
+#[test]
+fn a_duplicate_merged_with_the_target_while_it_works_does_not_send_the_robot_back() {
+    let mut nav = Navigator::new(Config::robust()).unwrap();
+    let t = Instant::from_millis;
+    let frame = |nav: &mut Navigator, ms: u64, extra: &[(f32, usize)]| {
+        let mut batch = see(t(ms));
+        for &(x, n) in extra {
+            batch.extend((0..n).map(|_| Observation::new(x, 1.0, t(ms), 0.9)));
+        }
+        let e = Event::Observations {
+            batch: &batch,
+            depth_ok: true,
+        };
+        describe(nav.step(t(ms), &e))
+    };
+    nav.step(t(0), &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
+    nav.step(t(100), &Event::Start);
+    assert_eq!(frame(&mut nav, 1200, &[]), "GoTo(T0), Status");
+    nav.step(t(2400), &Event::Pose(Pose2::new(0.0, 0.1, 0.0)));
+    assert_eq!(
+        describe(nav.step(t(2450), &Event::GoalReached)),
+        "StartTask(T0), Status"
+    );
+    // While the arm works, a duplicate of T0 opens 0.3 m along (outside T0's 0.25 m gate) and
+    // is seen more often than T0; then sightings between the two pull T0 within the 0.25 m
+    // merge radius. The duplicate has more hits, which would make it the survivor.
+    for k in 0..4 {
+        frame(&mut nav, 3000 + 200 * k, &[(0.3, 30)]);
+    }
+    let (before, mut ms) = (nav.table().stats().merged, 3600);
+    while nav.table().stats().merged == before && ms < 6000 {
+        ms += 200;
+        frame(&mut nav, ms, &[(0.12, 2)]);
+    }
+    assert!(nav.table().stats().merged > before, "the duplicate merges");
+    // The target is held: it survives the merge, its visit lands, and the robot goes on.
+    let done = nav.step(t(ms + 100), &Event::TaskDone);
+    assert_eq!(describe(done), "GoTo(T1), Status");
+    assert_eq!(
+        nav.table().get(TrunkId(0)).map(|t| t.visit()),
+        Some(vinepilot_core::cluster::Visit::Visited)
+    );
+}

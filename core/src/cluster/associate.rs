@@ -63,7 +63,7 @@ impl<const N: usize> TrunkTable<N> {
     }
 
     /// Merges trunk `i` with its nearest neighbour if that lies within `merge_radius_m`.
-    /// Returns (survivor, removed).
+    /// Returns (survivor, removed); the held trunk is never the one removed.
     fn merge_near(&mut self, i: usize) -> Option<(TrunkId, TrunkId)> {
         let m = self.cfg.merge_radius_m;
         if m <= 0.0 {
@@ -79,12 +79,14 @@ impl<const N: usize> TrunkTable<N> {
             .filter(|&(_, d2)| d2 <= m * m)
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
         let (a, b) = (*self.trunks.get(i)?, *self.trunks.get(j)?);
-        // The better-supported trunk survives (then the older id).
-        let (keep, drop, gone) = if (a.hits, b.id) > (b.hits, a.id) {
-            (i, j, b)
+        // The held trunk survives ([`TrunkTable::hold`]: the mission's target, so that its
+        // visit mark lands); otherwise the better-supported one (then the older id).
+        let a_survives = if Some(a.id) == self.held || Some(b.id) == self.held {
+            Some(a.id) == self.held
         } else {
-            (j, i, a)
+            (a.hits, b.id) > (b.hits, a.id)
         };
+        let (keep, drop, gone) = if a_survives { (i, j, b) } else { (j, i, a) };
         let survivor = self.trunks.get_mut(keep)?;
         survivor.merge(&gone);
         let ids = (survivor.id, gone.id);

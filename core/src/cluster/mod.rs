@@ -132,6 +132,7 @@ pub struct TrunkTable<const N: usize = TRUNK_CAPACITY> {
     cfg: ClusterConfig,
     stats: ClusterStats,
     retired: Retired,
+    held: Option<TrunkId>,
 }
 
 impl<const N: usize> TrunkTable<N> {
@@ -152,6 +153,7 @@ impl<const N: usize> TrunkTable<N> {
                 rejected_full: 0,
             },
             retired: Retired::new(),
+            held: None,
         }
     }
 
@@ -196,6 +198,20 @@ impl<const N: usize> TrunkTable<N> {
     pub fn clear(&mut self) {
         self.trunks.clear();
         self.retired.forget();
+        self.held = None;
+    }
+
+    /// Holds trunk `id` (the mission's target; `None`: none): a merge of duplicates keeps it
+    /// and removes the other, so the target's id stays in the table until it is visited or
+    /// skipped. (Eviction spares it too, as a confirmed trunk, and retirement is told to keep
+    /// it.) Without a hold, the better-supported trunk of a merge survives.
+    pub fn hold(&mut self, id: Option<TrunkId>) {
+        self.held = id;
+    }
+
+    /// The held trunk ([`Self::hold`]).
+    pub const fn held(&self) -> Option<TrunkId> {
+        self.held
     }
 
     /// Retires every trunk behind `frontier` for which `keep` is false, and moves the retired

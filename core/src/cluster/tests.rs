@@ -106,28 +106,29 @@ fn paper_gate_is_a_square_robust_gate_a_circle() {
     ));
 }
 
+/// Two trunks 0.3 m apart (outside the 0.25 m gate); observations at 0.18 m join trunk 1
+/// (nearer) and pull it within the 0.25 m merge radius of trunk 0: the two become one. The
+/// table, holding `hold`, and the merge's (survivor, removed).
+fn drift_together(hold: Option<TrunkId>) -> (TrunkTable<8>, (TrunkId, TrunkId)) {
+    let mut t = robust();
+    t.hold(hold);
+    for (x, ms) in [(0.0, 0), (0.0, 1), (0.0, 2), (0.3, 3)] {
+        t.observe(&obs(x, 0.0, ms)).unwrap();
+    }
+    let merged = (4..10).find_map(|ms| match t.observe(&obs(0.18, 0.0, ms)).unwrap() {
+        Association::Joined {
+            id,
+            merged_away: Some(gone),
+            ..
+        } => Some((id, gone)),
+        _ => None,
+    });
+    (t, merged.expect("the duplicates merge"))
+}
+
 #[test]
 fn robust_merges_duplicates_that_drift_together() {
-    // Two trunks 0.3 m apart (outside the 0.25 m gate); observations at 0.18 m join trunk 1
-    // (nearer) and pull it within the 0.25 m merge radius of trunk 0: the two become one.
-    let mut t = robust();
-    for ms in 0..3 {
-        t.observe(&obs(0.0, 0.0, ms)).unwrap();
-    }
-    t.observe(&obs(0.3, 0.0, 3)).unwrap();
-    let mut merged = None;
-    for ms in 4..10 {
-        if let Association::Joined {
-            merged_away: Some(gone),
-            id,
-            ..
-        } = t.observe(&obs(0.18, 0.0, ms)).unwrap()
-        {
-            merged = Some((id, gone));
-            break;
-        }
-    }
-    let (survivor, gone) = merged.expect("the duplicates merge");
+    let (t, (survivor, gone)) = drift_together(None);
     assert_eq!(t.len(), 1);
     assert_eq!(t.stats().merged, 1);
     let tr = t.get(survivor).unwrap();
@@ -141,6 +142,14 @@ fn robust_merges_duplicates_that_drift_together() {
         tr.position().x
     );
     assert!(tr.spread_m() > 0.0);
+}
+
+#[test]
+fn a_merge_keeps_the_held_trunk_whichever_is_better_supported() {
+    let (_, (kept, gone)) = drift_together(None);
+    let (t, merged) = drift_together(Some(gone));
+    assert_eq!(merged, (gone, kept));
+    assert_eq!((t.len(), t.held()), (1, Some(gone)));
 }
 
 #[test]

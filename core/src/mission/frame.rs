@@ -12,9 +12,10 @@
 //! 3. retirement (both methods): every trunk more than `cluster.retire_behind_m` behind the
 //!    robot along the row leaves the table ([`crate::cluster`]), except pending trunks of the
 //!    visited side still waiting for step 2 and the mission's current target;
-//! 4. the observations, carried into the row frame, go into the trunk table (Algorithm 1);
-//!    a table full of confirmed trunks is reported once per episode as
-//!    [`Reason::TableFull`];
+//! 4. the observations, carried into the row frame, go into the trunk table (Algorithm 1),
+//!    which holds the target ([`TrunkTable::hold`]: a merge of duplicates never removes it, so
+//!    its visit or skip lands on its id); a table full of confirmed trunks is reported once
+//!    per episode as [`Reason::TableFull`];
 //! 5. the row is re-estimated (eq. (2) / the local refit).
 //!
 //! Retirement and the passing of vines use the row estimated by the frame before; without a
@@ -72,6 +73,8 @@ impl Landmarks<'_> {
         if let Some(r) = *self.row {
             self.settle_behind(&r, robot, target, runs);
         }
+        // A merge of duplicates never removes the target: its visit must land on its id.
+        self.table.hold(target);
         let (mut rejected, mut table_full) = (0u32, 0u32);
         for o in batch {
             let mut q = *o;

@@ -434,7 +434,11 @@ impl Mission {
         match event {
             Input::TaskDone => {
                 self.task_open = false;
-                let _ = context.table.mark_visited(*target);
+                // The table holds the target (`TrunkTable::hold`): no merge removes it, a
+                // confirmed trunk is never evicted and retirement keeps it, so this lands.
+                if context.table.mark_visited(*target).is_err() {
+                    error!("visited trunk {} is not in the table", target.0);
+                }
                 Self::select(context)
             }
             Input::TaskFailed => {
@@ -606,7 +610,10 @@ impl Mission {
     }
 
     fn skip(target: TrunkId, why: SkipReason, context: &mut Ctx<'_>) {
-        let _ = context.table.mark_skipped(target, why);
+        // Lands as `mark_visited` does (the target is held); the skip is reported either way.
+        if context.table.mark_skipped(target, why).is_err() {
+            error!("skipped trunk {} is not in the table", target.0);
+        }
         context.note(Reason::Skipped { trunk: target, why });
     }
 
