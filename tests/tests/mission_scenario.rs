@@ -272,46 +272,88 @@ fn a_table_full_of_confirmed_trunks_says_so_in_a_status() {
     assert!(reports[0].1 > 0);
 }
 
-#[test]
-fn a_duplicate_merged_with_the_target_while_it_works_does_not_send_the_robot_back() {
+/// Start, find the five trunks, walk to T0 and start its task (at 2450 ms).
+fn working_at_t0() -> Navigator {
     let mut nav = Navigator::new(Config::robust()).unwrap();
-    let t = Instant::from_millis;
-    let frame = |nav: &mut Navigator, ms: u64, extra: &[(f32, usize)]| {
-        let mut batch = see(t(ms));
-        for &(x, n) in extra {
-            batch.extend((0..n).map(|_| Observation::new(x, 1.0, t(ms), 0.9)));
-        }
-        let e = Event::Observations {
-            batch: &batch,
-            depth_ok: true,
-        };
-        describe(nav.step(t(ms), &e))
-    };
     nav.step(t(0), &Event::Pose(Pose2::new(-0.6, 0.1, 0.0)));
     nav.step(t(100), &Event::Start);
-    assert_eq!(frame(&mut nav, 1200, &[]), "GoTo(T0), Status");
+    assert_eq!(frame_with(&mut nav, 1200, 0.0, 0), "GoTo(T0), Status");
     nav.step(t(2400), &Event::Pose(Pose2::new(0.0, 0.1, 0.0)));
-    assert_eq!(
-        describe(nav.step(t(2450), &Event::GoalReached)),
-        "StartTask(T0), Status"
-    );
-    // While the arm works, a duplicate of T0 opens 0.3 m along (outside T0's 0.25 m gate) and
-    // is seen more often than T0; then sightings between the two pull T0 within the 0.25 m
-    // merge radius. The duplicate has more hits, which would make it the survivor.
-    for k in 0..4 {
-        frame(&mut nav, 3000 + 200 * k, &[(0.3, 30)]);
-    }
-    let (before, mut ms) = (nav.table().stats().merged, 3600);
-    while nav.table().stats().merged == before && ms < 6000 {
+    let cmds = nav.step(t(2450), &Event::GoalReached);
+    assert_eq!(describe(cmds), "StartTask(T0), Status");
+    nav
+}
+
+fn t(ms: u64) -> Instant {
+    Instant::from_millis(ms)
+}
+
+/// A frame at `ms`: the five trunks' sightings and `n` more at (`x`, 1.0); its commands.
+fn frame_with(nav: &mut Navigator, ms: u64, x: f32, n: usize) -> String {
+    let mut batch = see(t(ms));
+    batch.extend((0..n).map(|_| Observation::new(x, 1.0, t(ms), 0.9)));
+    let e = Event::Observations {
+        batch: &batch,
+        depth_ok: true,
+    };
+    describe(nav.step(t(ms), &e))
+}
+
+/// Frames every 200 ms after `ms` with two sightings at `x` (0.12 m: between T0 and a
+/// duplicate at 0.3 m, so they pull T0 within the 0.25 m merge radius) until two trunks
+/// merge; the last frame's time and commands.
+fn until_merged(nav: &mut Navigator, mut ms: u64, x: f32) -> (u64, String) {
+    let before = nav.table().stats().merged;
+    while ms < 9000 {
         ms += 200;
-        frame(&mut nav, ms, &[(0.12, 2)]);
+        let cmds = frame_with(nav, ms, x, 2);
+        if nav.table().stats().merged > before {
+            return (ms, cmds);
+        }
     }
-    assert!(nav.table().stats().merged > before, "the duplicate merges");
-    // The target is held: it survives the merge, its visit lands, and the robot goes on.
-    let done = nav.step(t(ms + 100), &Event::TaskDone);
-    assert_eq!(describe(done), "GoTo(T1), Status");
+    panic!("no merge by {ms} ms");
+}
+
+#[test]
+fn a_duplicate_merged_with_the_target_while_it_works_does_not_send_the_robot_back() {
+    for pause in [false, true] {
+        let mut nav = working_at_t0();
+        // While the arm works, a duplicate of T0 opens 0.3 m along (outside T0's 0.25 m gate),
+        // seen five times as often as T0: with more hits, it would survive a merge unheld.
+        for ms in (3000..4600).step_by(200) {
+            frame_with(&mut nav, ms, 0.3, 15);
+        }
+        if pause {
+            nav.step(t(4500), &Event::Pause);
+        }
+        let (ms, _) = until_merged(&mut nav, 4400, 0.12);
+        if pause {
+            let cmds = nav.step(t(ms + 50), &Event::Resume);
+            assert_eq!(describe(cmds), "StartTask(T0), Status");
+        }
+        // The target is held (paused too): it survives, its visit lands, the robot goes on.
+        let done = nav.step(t(ms + 100), &Event::TaskDone);
+        assert_eq!(describe(done), "GoTo(T1), Status", "pause {pause}");
+        let visit = nav.table().get(TrunkId(0)).map(|t| t.visit());
+        assert_eq!(visit, Some(vinepilot_core::cluster::Visit::Visited));
+    }
+}
+
+#[test]
+fn a_target_merged_with_a_visited_duplicate_is_not_worked_again() {
+    let mut nav = working_at_t0();
+    // A duplicate of T0 0.3 m along, confirmed while T0 is worked, is the next target.
+    for ms in [3000, 3200] {
+        frame_with(&mut nav, ms, 0.3, 15);
+    }
     assert_eq!(
-        nav.table().get(TrunkId(0)).map(|t| t.visit()),
-        Some(vinepilot_core::cluster::Visit::Visited)
+        describe(nav.step(t(3300), &Event::TaskDone)),
+        "GoTo(T5), Status"
     );
+    // Sightings between pull the visited T0 into it: the held target survives with T0's
+    // visit mark, so the mission moves on rather than pruning the vine twice.
+    let (_, cmds) = until_merged(&mut nav, 3300, 0.12);
+    assert_eq!(cmds, "GoTo(T1)");
+    let visit = nav.table().get(TrunkId(5)).map(|t| t.visit());
+    assert_eq!(visit, Some(vinepilot_core::cluster::Visit::Visited));
 }

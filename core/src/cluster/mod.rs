@@ -201,10 +201,11 @@ impl<const N: usize> TrunkTable<N> {
         self.held = None;
     }
 
-    /// Holds trunk `id` (the mission's target; `None`: none): a merge of duplicates keeps it
-    /// and removes the other, so the target's id stays in the table until it is visited or
-    /// skipped. (Eviction spares it too, as a confirmed trunk, and retirement is told to keep
-    /// it.) Without a hold, the better-supported trunk of a merge survives.
+    /// Holds trunk `id` (`None`: none): a merge of duplicates keeps it and removes the other.
+    /// The mission holds its target before each frame's observations (paused or degraded, the
+    /// target it resumes to), so the target's id stays in the table until its visit or skip
+    /// is marked; eviction spares it too, as a confirmed trunk, and retirement is told to keep
+    /// it. Without a hold, the better-supported trunk of a merge survives.
     pub fn hold(&mut self, id: Option<TrunkId>) {
         self.held = id;
     }

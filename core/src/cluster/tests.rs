@@ -106,16 +106,16 @@ fn paper_gate_is_a_square_robust_gate_a_circle() {
     ));
 }
 
-/// Two trunks 0.3 m apart (outside the 0.25 m gate); observations at 0.18 m join trunk 1
-/// (nearer) and pull it within the 0.25 m merge radius of trunk 0: the two become one. The
-/// table, holding `hold`, and the merge's (survivor, removed).
-fn drift_together(hold: Option<TrunkId>) -> (TrunkTable<8>, (TrunkId, TrunkId)) {
+/// Two trunks 0.3 m apart (outside the 0.25 m gate): three sightings at 0, one at 0.3 m;
+/// then sightings at `between` join the nearer and pull it within the 0.25 m merge radius of
+/// the other: the two become one. The table, holding `hold`, and (survivor, removed).
+fn drift_together(hold: Option<TrunkId>, between: f32) -> (TrunkTable<8>, (TrunkId, TrunkId)) {
     let mut t = robust();
     t.hold(hold);
     for (x, ms) in [(0.0, 0), (0.0, 1), (0.0, 2), (0.3, 3)] {
         t.observe(&obs(x, 0.0, ms)).unwrap();
     }
-    let merged = (4..10).find_map(|ms| match t.observe(&obs(0.18, 0.0, ms)).unwrap() {
+    let merged = (4..10).find_map(|ms| match t.observe(&obs(between, 0.0, ms)).unwrap() {
         Association::Joined {
             id,
             merged_away: Some(gone),
@@ -128,7 +128,8 @@ fn drift_together(hold: Option<TrunkId>) -> (TrunkTable<8>, (TrunkId, TrunkId)) 
 
 #[test]
 fn robust_merges_duplicates_that_drift_together() {
-    let (t, (survivor, gone)) = drift_together(None);
+    // At 0.18 m the sightings join trunk 1 (nearer).
+    let (t, (survivor, gone)) = drift_together(None, 0.18);
     assert_eq!(t.len(), 1);
     assert_eq!(t.stats().merged, 1);
     let tr = t.get(survivor).unwrap();
@@ -146,10 +147,15 @@ fn robust_merges_duplicates_that_drift_together() {
 
 #[test]
 fn a_merge_keeps_the_held_trunk_whichever_is_better_supported() {
-    let (_, (kept, gone)) = drift_together(None);
-    let (t, merged) = drift_together(Some(gone));
-    assert_eq!(merged, (gone, kept));
-    assert_eq!((t.len(), t.held()), (1, Some(gone)));
+    // At 0.18 m the sightings join trunk 1, which the merge removes unheld; at 0.12 m they
+    // join trunk 0, and the merge removes its neighbour, trunk 1. Held, each survives.
+    for between in [0.18, 0.12] {
+        let (_, (kept, gone)) = drift_together(None, between);
+        assert_eq!(gone, TrunkId(1));
+        let (t, merged) = drift_together(Some(gone), between);
+        assert_eq!(merged, (gone, kept), "at {between} m");
+        assert_eq!((t.len(), t.held()), (1, Some(gone)));
+    }
 }
 
 #[test]

@@ -13,8 +13,9 @@
 //!    robot along the row leaves the table ([`crate::cluster`]), except pending trunks of the
 //!    visited side still waiting for step 2 and the mission's current target;
 //! 4. the observations, carried into the row frame, go into the trunk table (Algorithm 1),
-//!    which holds the target ([`TrunkTable::hold`]: a merge of duplicates never removes it, so
-//!    its visit or skip lands on its id); a table full of confirmed trunks is reported once
+//!    which holds the target ([`TrunkTable::hold`]; paused or degraded, the one the mission
+//!    resumes to: a merge of duplicates never removes it, so its visit or skip lands on its
+//!    id); a table full of confirmed trunks is reported once
 //!    per episode as [`Reason::TableFull`];
 //! 5. the row is re-estimated (eq. (2) / the local refit).
 //!

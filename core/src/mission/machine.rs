@@ -27,7 +27,7 @@
 
 use super::failsafe::{Action, Timers};
 use super::types::{Command, Commands, Reason, StateId};
-use crate::cluster::{SkipReason, TrunkId, TrunkTable};
+use crate::cluster::{SkipReason, TrunkId, TrunkTable, Visit};
 use crate::config::Config;
 use crate::correction::Correction;
 use crate::geometry::{Point2, Pose2};
@@ -380,12 +380,23 @@ impl Mission {
         context: &mut Ctx<'_>,
         event: &Input,
     ) -> Outcome<State> {
-        let at = context.table.get(*target).map(|t| t.position());
+        let trunk = context.table.get(*target);
+        let at = trunk.map(|t| t.position());
+        // Merged with a duplicate already visited or skipped, the target carries that mark
+        // (the held target survives the merge, `TrunkTable::hold`): the vine is done.
+        let settled = trunk.is_some_and(|t| t.visit() != Visit::Pending);
         match (event, at) {
             // Resumed after the row was dropped (odometry jump): search again.
             (Input::Observed { .. } | Input::Tick, _) if context.row.is_none() => {
                 Self::select(context)
             }
+            (
+                Input::Observed { .. }
+                | Input::GoalReached
+                | Input::GoalFailed
+                | Input::Failsafe(Action::GoalTimeout),
+                _,
+            ) if settled => Self::select(context),
             (Input::GoalReached, Some(_)) => Transition(State::working(*target)),
             (Input::GoalReached | Input::Observed { .. }, None) => Self::select(context),
             (Input::GoalFailed, _) => {
@@ -434,8 +445,9 @@ impl Mission {
         match event {
             Input::TaskDone => {
                 self.task_open = false;
-                // The table holds the target (`TrunkTable::hold`): no merge removes it, a
-                // confirmed trunk is never evicted and retirement keeps it, so this lands.
+                // The table holds the target (`TrunkTable::hold`, also while paused or
+                // degraded): no merge removes it, a confirmed trunk is never evicted and
+                // retirement keeps it, so this lands.
                 if context.table.mark_visited(*target).is_err() {
                     error!("visited trunk {} is not in the table", target.0);
                 }
@@ -576,6 +588,12 @@ impl Mission {
 }
 
 impl Mission {
+    /// The target of the state `Paused` / `Degraded` resume to (and of the state the machine
+    /// is in while approaching or working), if that state has one.
+    pub(super) fn resume_target(&self) -> Option<TrunkId> {
+        self.history.as_ref().and_then(State::target)
+    }
+
     /// Remembers the last operational leaf state for `Paused` / `Degraded` to resume.
     fn after_transition(&mut self, _source: &State, target: &State, _context: &mut Ctx<'_>) {
         if matches!(
