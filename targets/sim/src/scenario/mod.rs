@@ -10,14 +10,13 @@ mod check;
 mod faults;
 pub mod limits;
 mod parts;
-mod unread;
 
 pub use faults::{Fault, FaultKind, ObservationFaults, PoseFaults, SensorFaults};
 pub use parts::{
     Camera, DetectorKind, Object, ObjectKind, Odometry, RenderStyle, RobotKind, Task, World,
 };
 
-use check::{one_u32, schema_1};
+use check::{one_u32, schema_1, unread_camera_key};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -235,9 +234,9 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 impl Scenario {
     /// Parses scenario `text` read from `file` (used in error messages), then checks what
-    /// no single field can ([`Self::across_fields`]): the world must be physically sensible,
-    /// every fault must fire, and a render style needs the detector that renders; nor may
-    /// `[camera]` set a key that its detector does not read ([`unread`]).
+    /// no single field can ([`Self::across_fields`]): the world must be physically sensible
+    /// and every fault must fire; nor may `[camera]` set a key that its detector does not
+    /// read ([`unread_camera_key`]: `render_style` under the oracle, which draws nothing).
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let s = toml::from_str::<Scenario>(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
@@ -257,7 +256,7 @@ impl Scenario {
         })?;
         let found = s
             .across_fields()
-            .or_else(|| unread::unread_camera_key(text, s.camera.detector).map(|(k, m)| (k, 0, m)));
+            .or_else(|| unread_camera_key(text, s.camera.detector).map(|(k, m)| (k, 0, m)));
         if let Some((key, nth, message)) = found {
             // A key set inside an inline table is not at a line's start: then its first mention.
             let at = key_line(text, key, nth)
@@ -299,14 +298,6 @@ impl Scenario {
                     limits::show(w.jitter_m),
                     limits::show(w.spacing_m)
                 ),
-            ));
-        }
-        // The oracle draws nothing, so a style would be ignored without a word.
-        if self.camera.detector == DetectorKind::Oracle && !self.camera.render_style.is_lab() {
-            return Some((
-                "render_style",
-                0,
-                "render_style = \"field\" is how the `render` detector draws the world, and this scenario's detector is `oracle`, which draws nothing: set detector = \"render\" or drop render_style".to_string(),
             ));
         }
         None

@@ -59,7 +59,7 @@ fn checks_across_fields_point_at_the_key_not_at_a_comment() {
     let oracle = "# render_style = \"field\" is what this tries\nschema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\n  render_style = \"field\"\n";
     let e = Scenario::parse(oracle, "o.toml").unwrap_err();
     assert_eq!((e.line, e.column), (6, 3), "{e}");
-    assert!(e.message.contains("detector is `oracle`"), "{e}");
+    assert!(e.message.contains("(this one is `oracle`)"), "{e}");
     assert!(!e.to_string().contains('\n'), "one line: {e}");
     let render = oracle.replace("[camera]\n", "[camera]\ndetector = \"render\"\n");
     let s = Scenario::parse(&render, "r.toml").unwrap_or_else(|e| panic!("{e}"));
@@ -69,7 +69,7 @@ fn checks_across_fields_point_at_the_key_not_at_a_comment() {
     let e = Scenario::parse(&unread, "u.toml").unwrap_err();
     assert_eq!((e.line, e.column), (9, 1), "{e}");
     assert!(
-        e.message.contains("read by the `oracle` detector only"),
+        e.message.contains("read only by the `oracle` detector"),
         "{e}"
     );
     // The fault that would never fire is the second one: its own line is named.
