@@ -110,8 +110,36 @@ fn run_into(
     std::fs::write(out.join("events.vplog"), &log)
         .map_err(|e| work(format!("cannot write events.vplog: {e}")))?;
     write_report(&report, out)?;
+    // What was lost on the way, only when something was.
+    let lost = [
+        (
+            "the detector failed on",
+            report.frames.detector_failed,
+            "frames",
+        ),
+        (
+            "without depth:",
+            report.unmeasured.no_depth,
+            "trunk instances",
+        ),
+        (
+            "past a frame's capacity:",
+            report.unmeasured.over_capacity,
+            "trunk instances",
+        ),
+        ("unmappable:", report.unmappable, "detections"),
+        (
+            "lost past a frame's batch:",
+            report.overflowed,
+            "observations",
+        ),
+    ]
+    .iter()
+    .filter(|(_, n, _)| *n > 0)
+    .map(|(what, n, unit)| format!("; {what} {n} {unit}"))
+    .collect::<String>();
     Ok(format!(
-        "{} frames processed ({} skipped), {} detections, {} goals, {} tasks done, final state {}; wrote {}",
+        "{} frames processed ({} skipped), {} detections, {} goals, {} tasks done, final state {}{lost}; wrote {}",
         report.frames.processed,
         report.frames.skipped.values().sum::<u64>(),
         report.detections,

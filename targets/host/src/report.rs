@@ -226,6 +226,13 @@ pub struct PerceptionReport {
     pub detections_on_nothing: u64,
     /// Detections dropped as farther than `trunk_range_m`.
     pub detections_beyond_range: u64,
+    /// Detections whose point would not carry into `odom` (non-finite): dropped.
+    pub detections_unmappable: u64,
+    /// Trunk instances the detector found that gave no detection: no reliable depth inside
+    /// their mask (or a point that would not deproject).
+    pub instances_without_depth: u64,
+    /// Trunk instances past the detector's capacity of one frame, never measured.
+    pub instances_over_capacity: u64,
     /// Share of the true trunk instances in view that a detection found, 0–1.
     pub instance_recall: f64,
 }
@@ -323,6 +330,9 @@ impl Report {
                 detections_on_posts: sum(|s| s.on_posts),
                 detections_on_nothing: sum(|s| s.on_nothing),
                 detections_beyond_range: sum(|s| s.beyond_range),
+                detections_unmappable: sum(|s| s.unmappable),
+                instances_without_depth: sum(|s| s.unmeasured.no_depth),
+                instances_over_capacity: sum(|s| s.unmeasured.over_capacity),
                 instance_recall: r4(found as f64 / inst.max(1) as f64),
             }
         });
@@ -380,12 +390,17 @@ impl Report {
             m.insert(
                 "perception",
                 format!(
-                    "{} frames; detections on vines {}, on posts {}, on nothing {}; instance recall {:.4}",
+                    "{} frames; detections on vines {}, on posts {}, on nothing {}; instance recall {:.4}; instances without depth {}{}",
                     p.frames,
                     p.detections_on_vines,
                     p.detections_on_posts,
                     p.detections_on_nothing,
-                    p.instance_recall
+                    p.instance_recall,
+                    p.instances_without_depth,
+                    match (p.instances_over_capacity, p.detections_unmappable) {
+                        (0, 0) => String::new(),
+                        (o, u) => format!(", over capacity {o}; detections unmappable {u}"),
+                    }
                 ),
             );
         }

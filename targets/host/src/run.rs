@@ -148,6 +148,18 @@ pub fn summary(reports: &[&Report]) -> String {
             }),
         ),
         (
+            "trunks without depth",
+            Box::new(|r: &Report| {
+                r.perception.as_ref().map_or("-".into(), |p| {
+                    let over = match p.instances_over_capacity {
+                        0 => String::new(),
+                        n => format!(" (+{n} past the frame's capacity)"),
+                    };
+                    format!("{}{over}", p.instances_without_depth)
+                })
+            }),
+        ),
+        (
             "detections on posts",
             Box::new(|r: &Report| {
                 r.perception.as_ref().map_or("-".into(), |p| {

@@ -398,8 +398,9 @@ fn touching_trunks_at_different_depths_are_split() {
         data: &rgb,
     };
     let cfg = vinepilot_core::Config::robust().depth;
-    let (mut trunks, _) =
-        find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    let mut trunks = (find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg))
+        .unwrap()
+        .trunks;
     trunks.sort_by(|a, b| a.depth_m.total_cmp(&b.depth_m));
     assert_eq!(trunks.len(), 2, "{trunks:?}");
     assert!((trunks[0].depth_m - 1.5).abs() < 1e-3 && (trunks[1].depth_m - 2.5).abs() < 1e-3);
@@ -407,6 +408,49 @@ fn touching_trunks_at_different_depths_are_split() {
     // The same bars at one depth stay one trunk.
     let flat = vec![2.0f32; (w * h) as usize];
     let d = DepthImage::metres(&flat, w, h).unwrap();
-    let (trunks, _) = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
-    assert_eq!(trunks.len(), 1);
+    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    assert_eq!(found.trunks.len(), 1);
+    assert_eq!(found.unmeasured.total(), 0);
+    // The same bars with no depth return at all: no trunk point, and the instance is counted.
+    let holes = vec![0.0f32; (w * h) as usize];
+    let d = DepthImage::metres(&holes, w, h).unwrap();
+    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    assert!(found.trunks.is_empty(), "{:?}", found.trunks);
+    assert_eq!(
+        (found.unmeasured.no_depth, found.unmeasured.over_capacity),
+        (1, 0)
+    );
+}
+
+#[test]
+fn instances_past_a_frames_capacity_are_counted_not_lost_silently() {
+    use vinepilot::perception::{Rgb, colour::ColourSegmenter, find_trunks};
+    use vinepilot_core::camera::Intrinsics;
+    use vinepilot_core::config::MAX_INSTANCES;
+    use vinepilot_core::depth::DepthImage;
+    // Twenty red 5 x 5 squares, apart, at 2 m: four more than a frame's instances.
+    let (w, h) = (120u32, 40u32);
+    let mut rgb = vec![120u8; (w * h * 3) as usize];
+    for k in 0..20u32 {
+        let (x0, y0) = (2 + 11 * (k % 10), 5 + 20 * (k / 10));
+        for y in y0..y0 + 5 {
+            for x in x0..x0 + 5 {
+                let i = (y * w + x) as usize;
+                rgb[3 * i..3 * i + 3].copy_from_slice(&[220, 30, 25]);
+            }
+        }
+    }
+    let depth = vec![2.0f32; (w * h) as usize];
+    let cam = Intrinsics::new(60.0, 60.0, 60.0, 20.0, w, h).unwrap();
+    let d = DepthImage::metres(&depth, w, h).unwrap();
+    let img = Rgb {
+        width: w,
+        height: h,
+        data: &rgb,
+    };
+    let cfg = vinepilot_core::Config::robust().depth;
+    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    let u = found.unmeasured;
+    assert_eq!(found.trunks.len() as u64 + u.total(), 20, "{u:?}");
+    assert_eq!(u.over_capacity, 20 - MAX_INSTANCES as u64, "{u:?}");
 }

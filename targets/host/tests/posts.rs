@@ -69,7 +69,9 @@ fn a_post_in_a_rendered_frame_yields_no_trunk_observation() {
             };
             let found = perception::find_objects(&mut seg, &rgb, &depth, &cam, &cfg).unwrap();
             frames += 1;
-            let (trunks, _) = perception::find_trunks(&mut seg, &rgb, &depth, &cam, &cfg).unwrap();
+            let trunks = perception::find_trunks(&mut seg, &rgb, &depth, &cam, &cfg)
+                .unwrap()
+                .trunks;
             assert_eq!(
                 trunks.len(),
                 found.trunks.len(),

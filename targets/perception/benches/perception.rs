@@ -51,7 +51,14 @@ fn frame(c: &mut Criterion) {
         data: &rgb,
     };
     c.bench_function("frame_640x480_to_trunk_points", |b| {
-        b.iter(|| black_box(find_trunks(&mut m, &img, &d, &cam, &cfg).unwrap().0.len()))
+        b.iter(|| {
+            black_box(
+                find_trunks(&mut m, &img, &d, &cam, &cfg)
+                    .unwrap()
+                    .trunks
+                    .len(),
+            )
+        })
     });
     // The parts: the network alone at the working resolution, and the whole segmentation
     // (resize, network, scores back at 640x480).

@@ -28,7 +28,7 @@ use vinepilot_core::depth::{DepthImage, Mask, reliable_depth};
 use vinepilot_core::instance::{self, Instance};
 
 pub use vinepilot_vision::{
-    Detections, MAX_RADIUS_M, MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint,
+    Detections, MAX_RADIUS_M, MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint, Unmeasured,
 };
 
 /// Something that finds trunk pixels in an RGB image.
@@ -71,14 +71,14 @@ impl<S: Segmenter> TrunkDetector for Pipeline<S> {
         camera: &Intrinsics,
         cfg: &DepthConfig,
     ) -> Result<Detections, String> {
-        let (trunks, scores) = find_trunks(&mut self.0, rgb, depth, camera, cfg)?;
-        Ok(Detections { trunks, scores })
+        find_trunks(&mut self.0, rgb, depth, camera, cfg)
     }
 }
 
 /// Finds the trunks of one frame: `detector` on `rgb`, instances (split by depth where two
-/// trunks touch, [`split::by_depth`]), robust depth, deprojection. Returns the trunks and the
-/// score map (for overlays). Instances without valid depth are left out. Trellis posts (a
+/// trunks touch, [`split::by_depth`]), robust depth, deprojection. Returns the trunks, the
+/// score map (for overlays) and the instances left out, counted by cause (no valid depth;
+/// past the frame's capacity). Trellis posts (a
 /// segmenter's post class) are never trunks: they give no trunk point here, and
 /// [`find_objects`] lists them apart.
 pub fn find_trunks(
@@ -87,12 +87,16 @@ pub fn find_trunks(
     depth: &DepthImage<'_>,
     camera: &Intrinsics,
     cfg: &DepthConfig,
-) -> Result<(Vec<TrunkPoint>, Vec<u8>), String> {
+) -> Result<Detections, String> {
     check_sizes(rgb, depth, camera)?;
     let mut scores = vec![0u8; (rgb.width * rgb.height) as usize];
     detector.segment(rgb, &mut scores)?;
-    let trunks = points(&scores, depth, camera, cfg)?;
-    Ok((trunks, scores))
+    let (trunks, unmeasured) = points(&scores, depth, camera, cfg)?;
+    Ok(Detections {
+        trunks,
+        scores,
+        unmeasured,
+    })
 }
 
 /// What [`find_objects`] found in one frame.
@@ -106,6 +110,8 @@ pub struct Objects {
     pub trunk_scores: Vec<u8>,
     /// Each pixel's post score, 0–255 (all 0 for a segmenter without a post class).
     pub post_scores: Vec<u8>,
+    /// The trunk instances left out, by cause (as [`find_trunks`] counts them).
+    pub unmeasured: Unmeasured,
 }
 
 /// The trunks and the trellis posts of one frame (`vinepilot detect`): both classes of the
@@ -127,11 +133,13 @@ pub fn find_objects(
             *p = 0;
         }
     }
+    let (trunks, unmeasured) = points(&trunk_scores, depth, camera, cfg)?;
     Ok(Objects {
-        trunks: points(&trunk_scores, depth, camera, cfg)?,
-        posts: points(&post_scores, depth, camera, cfg)?,
+        trunks,
+        posts: points(&post_scores, depth, camera, cfg)?.0,
         trunk_scores,
         post_scores,
+        unmeasured,
     })
 }
 
@@ -149,13 +157,14 @@ fn check_sizes(rgb: &Rgb<'_>, depth: &DepthImage<'_>, camera: &Intrinsics) -> Re
     Ok(())
 }
 
-/// The instances of a score map (score ≥ 128), split by depth, as measured points.
+/// The instances of a score map (score ≥ 128), split by depth, as measured points, and the
+/// instances that gave none, by cause.
 fn points(
     scores: &[u8],
     depth: &DepthImage<'_>,
     camera: &Intrinsics,
     cfg: &DepthConfig,
-) -> Result<Vec<TrunkPoint>, String> {
+) -> Result<(Vec<TrunkPoint>, Unmeasured), String> {
     let (w, h) = (depth.width(), depth.height());
     let n = scores.len();
     let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
@@ -170,11 +179,19 @@ fn points(
     )
     .map_err(|e| e.to_string())?;
     let mut out = Vec::new();
+    let mut unmeasured = Unmeasured {
+        no_depth: 0,
+        over_capacity: u64::from(inst.dropped),
+    };
+    let mut measure = |p: Option<TrunkPoint>| match p {
+        Some(t) => out.push(t),
+        None => unmeasured.no_depth += 1,
+    };
     for i in &inst.items {
         // Two trunks touching in the image, at different depths, are two trunks.
         if let Some(parts) = split::by_depth(i, &labels, depth) {
             for p in &parts {
-                out.extend(trunk_point(
+                measure(trunk_point(
                     &p.instance,
                     scores,
                     &p.labels,
@@ -185,11 +202,11 @@ fn points(
                     h,
                 ));
             }
-        } else if let Some(t) = trunk_point(i, scores, &labels, depth, camera, cfg, w, h) {
-            out.push(t);
+        } else {
+            measure(trunk_point(i, scores, &labels, depth, camera, cfg, w, h));
         }
     }
-    Ok(out)
+    Ok((out, unmeasured))
 }
 
 #[allow(clippy::too_many_arguments)]

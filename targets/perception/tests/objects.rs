@@ -59,7 +59,9 @@ fn a_post_instance_is_listed_apart_and_is_no_trunk() {
     assert!((10..=15).contains(&found.trunks[0].u));
     assert!((40..=45).contains(&found.posts[0].u));
     assert!((found.posts[0].depth_m - 2.0).abs() < 0.05);
-    let (trunks, _) = find_trunks(&mut TrunkAndPost, &frame, &d, &cam, &cfg).unwrap();
+    let trunks = find_trunks(&mut TrunkAndPost, &frame, &d, &cam, &cfg)
+        .unwrap()
+        .trunks;
     assert_eq!(trunks.len(), 1);
     assert!(
         (10..=15).contains(&trunks[0].u),

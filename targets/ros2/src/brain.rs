@@ -407,8 +407,12 @@ impl Brain {
         let placed = match (self.frames.camera(), self.frames.mount(), odom) {
             (Some(cam), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
             (_, None, _) => {
-                self.counts
-                    .note_skip("no static transform to the camera yet");
+                // The missing link of the static chain, once the camera's frame is known.
+                let why = match self.frames.mount_error() {
+                    Some(e) => format!("no static transform to the camera: {e}"),
+                    None => "no static transform to the camera yet".to_string(),
+                };
+                self.counts.note_skip(&why);
                 None
             }
             _ => {
@@ -438,7 +442,10 @@ impl Brain {
             .detector
             .detect(&rgb, &d, &cam, &self.nav.config().depth)
         {
-            Ok(f) => (f.trunks, true),
+            Ok(f) => {
+                self.counts.unmeasured.add(f.unmeasured);
+                (f.trunks, true)
+            }
             Err(e) => {
                 self.counts.detector_failed += 1;
                 self.counts.note_skip(&format!("the detector failed: {e}"));
@@ -451,6 +458,8 @@ impl Brain {
             Instant::from_micros(t),
             self.p.trunk_range_m,
         );
+        self.counts.beyond_range += kept.beyond_range;
+        self.counts.unmappable += kept.unmappable;
         if kept.observations.len() > FRAME_CAPACITY {
             self.counts.observations_over += (kept.observations.len() - FRAME_CAPACITY) as u64;
             kept.observations.truncate(FRAME_CAPACITY);

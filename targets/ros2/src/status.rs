@@ -79,6 +79,8 @@ pub struct Counts {
     pub frames_skipped: u64,
     /// The first reason a frame was skipped.
     pub first_skip: Option<String>,
+    /// The latest reason a frame was skipped (the first is usually the start-up's).
+    pub last_skip: Option<String>,
     /// Frames dropped because more than the held limit waited.
     pub frames_dropped: u64,
     /// Depth images dropped unpaired past the held limit.
@@ -91,6 +93,13 @@ pub struct Counts {
     pub detector_failed: u64,
     /// Observations beyond a frame's capacity (the wire's batch), dropped.
     pub observations_over: u64,
+    /// Trunk points dropped as farther than `trunk_range_m`.
+    pub beyond_range: u64,
+    /// Trunk points that would not carry into `odom` (non-finite), dropped.
+    pub unmappable: u64,
+    /// Trunk instances the detector found that gave no point, by cause (no reliable depth;
+    /// past a frame's capacity).
+    pub unmeasured: vinepilot_vision::Unmeasured,
     /// Images at or before the stamp of the last one taken in (sent again, or out of order:
     /// ignored).
     pub duplicates: u64,
@@ -119,9 +128,12 @@ impl Counts {
         self.bad.iter().sum()
     }
 
-    /// A frame skipped for `why` (the first reason is kept).
+    /// A frame skipped for `why` (the first and the latest reasons are kept).
     pub fn note_skip(&mut self, why: &str) {
         self.first_skip.get_or_insert_with(|| why.to_string());
+        if self.last_skip.as_deref() != Some(why) {
+            self.last_skip = Some(why.to_string());
+        }
     }
 
     /// A goal of kind `k` sent.
@@ -202,12 +214,17 @@ pub fn status(
         kv("last_frame_ns", c.last_frame_ns),
         kv("frames_skipped", c.frames_skipped),
         kv("first_skip", c.first_skip.as_deref().unwrap_or("")),
+        kv("last_skip", c.last_skip.as_deref().unwrap_or("")),
         kv("frames_dropped", c.frames_dropped),
         kv("depth_dropped", c.depth_dropped),
         kv("statics_over", c.statics_over),
         kv("frames_unplaced", c.frames_unplaced),
         kv("detector_failed", c.detector_failed),
         kv("observations_over", c.observations_over),
+        kv("beyond_range", c.beyond_range),
+        kv("unmappable", c.unmappable),
+        kv("no_depth", c.unmeasured.no_depth),
+        kv("over_capacity", c.unmeasured.over_capacity),
         kv("duplicates", c.duplicates),
         kv("watchdog_ticks", c.ticks),
         kv("bad_input", c.bad_total()),

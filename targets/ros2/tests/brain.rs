@@ -32,6 +32,7 @@ impl TrunkDetector for Blind {
         Ok(Detections {
             trunks: Vec::new(),
             scores: vec![0; (rgb.width * rgb.height) as usize],
+            unmeasured: Default::default(),
         })
     }
 }
@@ -231,6 +232,7 @@ impl TrunkDetector for Row {
         Ok(Detections {
             trunks,
             scores: vec![0; (rgb.width * rgb.height) as usize],
+            unmeasured: Default::default(),
         })
     }
 }
@@ -369,5 +371,24 @@ fn silent_sensors_become_the_sensor_loss_the_mission_reacts_to() {
             .unwrap()
             .iter()
             .any(|e| e.ends_with("Frame(false)"))
+    );
+}
+
+#[test]
+fn a_missing_mount_is_reported_with_the_missing_link_as_the_latest_skip() {
+    let mut r = rig(Params::default());
+    // Camera info and odometry, but no static transform from the body to the camera.
+    r.brain.camera_info(&info());
+    r.brain.odometry(&odom(T0, 0.0, [0.0; 3]));
+    let t1 = T0 + 100_000_000;
+    r.brain.colour_image(&colour(t1, "rgb8", 32, 96));
+    r.brain.depth_image(&depth(t1));
+    r.brain.odometry(&odom(t1, 0.1, [0.0; 3]));
+    let c = &r.brain.counts;
+    assert_eq!((c.frames_fed, c.frames_skipped), (0, 1));
+    let why = c.last_skip.as_deref().unwrap_or("");
+    assert!(
+        why.starts_with("no static transform to the camera: ") && why.contains(FRAME),
+        "{why}"
     );
 }

@@ -354,17 +354,17 @@ fn frame_event(
         data: &colour.rgb,
     };
     let t = Instant::from_micros(t_us);
-    let (found, depth_ok) = match detector.detect(&rgb, &d, cam, &o.config.depth) {
-        Ok(found) => (found.trunks, true),
+    let (found, unmeasured, depth_ok) = match detector.detect(&rgb, &d, cam, &o.config.depth) {
+        Ok(found) => (found.trunks, found.unmeasured, true),
         Err(e) => {
             // Fed as a frame without depth (the navigator's sensor failsafe sees it), counted
             // and its first error kept.
             f.out.detector_failed(&e);
-            (Vec::new(), false)
+            (Vec::new(), Default::default(), false)
         }
     };
     let mut kept = vinepilot_sim::rendered::to_observations(&found, &cam_pose, t, o.trunk_range_m);
-    f.out.frame(found.len(), &kept);
+    f.out.frame(found.len(), &kept, unmeasured);
     if kept.observations.len() > FRAME_CAPACITY {
         f.out.overflowed += (kept.observations.len() - FRAME_CAPACITY) as u64;
         kept.observations.truncate(FRAME_CAPACITY);

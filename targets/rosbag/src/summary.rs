@@ -13,6 +13,7 @@ use vinepilot_core::geometry::Transform;
 use vinepilot_core::mission::Status;
 use vinepilot_core::waypoint::Goal;
 use vinepilot_sim::rendered::Kept;
+use vinepilot_vision::Unmeasured;
 
 /// A goal the navigator sent.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -100,6 +101,10 @@ pub struct BagReport {
     pub detections: u64,
     /// Of those, dropped as farther than the trunk range.
     pub beyond_range: u64,
+    /// Of those, dropped because the point would not carry into `odom` (non-finite).
+    pub unmappable: u64,
+    /// Trunk instances the detector found that gave no trunk point, by cause.
+    pub unmeasured: Unmeasured,
     /// Observations fed to the navigator.
     pub observations: u64,
     /// Observations beyond a frame's capacity, lost (reported, never silent).
@@ -203,6 +208,8 @@ pub struct Outcome {
     frames: Frames,
     detections: u64,
     beyond_range: u64,
+    unmappable: u64,
+    unmeasured: Unmeasured,
     observations: u64,
     /// Observations lost beyond a frame's capacity.
     pub overflowed: u64,
@@ -257,6 +264,8 @@ impl Outcome {
             },
             detections: 0,
             beyond_range: 0,
+            unmappable: 0,
+            unmeasured: Unmeasured::default(),
             observations: 0,
             overflowed: 0,
             tasks_started: 0,
@@ -309,11 +318,14 @@ impl Outcome {
         self.frames.detector_failed += 1;
     }
 
-    /// A frame processed: `found` trunk points, of which `kept` became observations.
-    pub fn frame(&mut self, found: usize, kept: &Kept) {
+    /// A frame processed: `found` trunk points, of which `kept` became observations, and the
+    /// trunk instances that gave no point.
+    pub fn frame(&mut self, found: usize, kept: &Kept, unmeasured: Unmeasured) {
         self.frames.processed += 1;
         self.detections += found as u64;
         self.beyond_range += kept.beyond_range;
+        self.unmappable += kept.unmappable;
+        self.unmeasured.add(unmeasured);
         self.observations += kept.observations.len() as u64;
     }
 
@@ -403,6 +415,8 @@ impl Outcome {
             frames: self.frames,
             detections: self.detections,
             beyond_range: self.beyond_range,
+            unmappable: self.unmappable,
+            unmeasured: self.unmeasured,
             observations: self.observations,
             overflowed: self.overflowed,
             tasks_started: self.tasks_started,

@@ -24,7 +24,7 @@ use vinepilot_core::geometry::{Point3, Transform};
 use vinepilot_core::instance;
 use vinepilot_core::observation::CameraPose;
 use vinepilot_core::{Instant, Observation, Pose2};
-use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint};
+use vinepilot_vision::{MIN_INSTANCE_PX, Rgb, TrunkDetector, TrunkPoint, Unmeasured};
 
 /// Makes the frame detector that the `render` detector runs on its images, one per trial (each
 /// frame brings its camera's intrinsics to [`vinepilot_vision::TrunkDetector::detect`]).
@@ -47,6 +47,11 @@ pub struct RenderStats {
     pub on_nothing: u64,
     /// Detections dropped as farther than `trunk_range_m`.
     pub beyond_range: u64,
+    /// Detections whose point would not carry into `odom` (non-finite): dropped.
+    pub unmappable: u64,
+    /// Trunk instances the detector found and could not measure (no reliable depth; past
+    /// the frame's capacity): no detection.
+    pub unmeasured: Unmeasured,
     /// Ground-truth trunk instances in view (connected parts of the true trunk mask of at
     /// least [`MIN_INSTANCE_PX`] pixels), summed over frames.
     pub truth_instances: u64,
@@ -257,6 +262,8 @@ impl Detector for Rendered<'_> {
         }
         let kept = to_observations(&found.trunks, &cam_pose, t, self.camera.trunk_range_m);
         self.stats.beyond_range += kept.beyond_range;
+        self.stats.unmappable += kept.unmappable;
+        self.stats.unmeasured.add(found.unmeasured);
         for &k in &kept.points {
             let tp = &found.trunks[k];
             let p = Point3::new(tp.xyz_m[0], tp.xyz_m[1], tp.xyz_m[2]);

@@ -60,6 +60,34 @@ pub struct Detections {
     /// Each pixel's trunk score (0 = background … 255 = trunk), `width·height` long, for
     /// overlays.
     pub scores: Vec<u8>,
+    /// Trunk instances found in the scores that gave no trunk point, by cause: counted so
+    /// that a frame of trunks without depth is never read as a frame without trunks.
+    pub unmeasured: Unmeasured,
+}
+
+/// Trunk instances a detector found and could not measure, by cause (a frame's, or summed).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Unmeasured {
+    /// No reliable depth inside the instance's mask (depth holes, sky, beyond the depth
+    /// camera's range or inside its minimum range), or a reference pixel that does not
+    /// deproject.
+    pub no_depth: u64,
+    /// Instances past the instance extractor's capacity of one frame
+    /// (`vinepilot_core::config::MAX_INSTANCES`), never measured.
+    pub over_capacity: u64,
+}
+
+impl Unmeasured {
+    /// Adds `other`'s counts.
+    pub fn add(&mut self, other: Unmeasured) {
+        self.no_depth += other.no_depth;
+        self.over_capacity += other.over_capacity;
+    }
+
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        self.no_depth + self.over_capacity
+    }
 }
 
 /// Finds the trunks of one RGB-D frame.

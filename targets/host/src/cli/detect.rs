@@ -145,6 +145,16 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
             t.quality
         );
     }
+    let u = found.unmeasured;
+    if u.total() > 0 {
+        crate::say!(
+            "{} trunk instances gave no point: {} without reliable depth in their mask, {} past the frame's {} instances",
+            u.total(),
+            u.no_depth,
+            u.over_capacity,
+            vinepilot_core::config::MAX_INSTANCES
+        );
+    }
     crate::say!(
         "{} trunks, {} posts; wrote {} and {}",
         trunks.len(),
