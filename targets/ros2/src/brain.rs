@@ -408,11 +408,9 @@ impl Brain {
             (Some(cam), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
             (_, None, _) => {
                 // The missing link of the static chain, once the camera's frame is known.
-                let why = match self.frames.mount_error() {
-                    Some(e) => format!("no static transform to the camera: {e}"),
-                    None => "no static transform to the camera yet".to_string(),
-                };
-                self.counts.note_skip(&why);
+                let why =
+                    (self.frames.mount_error()).unwrap_or("no static transform to the camera yet");
+                self.counts.note_skip(why);
                 None
             }
             _ => {
@@ -447,8 +445,9 @@ impl Brain {
                 (f.trunks, true)
             }
             Err(e) => {
+                // Fed without depth, not skipped: its reason is the detector's own.
                 self.counts.detector_failed += 1;
-                self.counts.note_skip(&format!("the detector failed: {e}"));
+                self.counts.last_detector_error = Some(e);
                 (Vec::new(), false)
             }
         };

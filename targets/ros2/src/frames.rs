@@ -125,7 +125,8 @@ impl Frames {
         self.try_mount();
     }
 
-    /// Why there is no mount yet (the static chain that is missing), if there is none.
+    /// Why there is no mount yet (`no static transform to the camera: ` and the static chain
+    /// that is missing), once the camera's frame is known and while there is none.
     pub fn mount_error(&self) -> Option<&str> {
         self.mount_error.as_deref()
     }
@@ -136,7 +137,9 @@ impl Frames {
         {
             match tf::mount(&self.statics, &self.base_frame, frame) {
                 Ok(m) => (self.mount, self.mount_error) = (Some(m), None),
-                Err(e) => self.mount_error = Some(e.to_string()),
+                Err(e) => {
+                    self.mount_error = Some(format!("no static transform to the camera: {e}"))
+                }
             }
         }
     }

@@ -91,6 +91,8 @@ pub struct Counts {
     pub frames_unplaced: u64,
     /// Frames the detector failed on (fed without depth).
     pub detector_failed: u64,
+    /// The detector's latest error.
+    pub last_detector_error: Option<String>,
     /// Observations beyond a frame's capacity (the wire's batch), dropped.
     pub observations_over: u64,
     /// Trunk points dropped as farther than `trunk_range_m`.
@@ -220,6 +222,10 @@ pub fn status(
         kv("statics_over", c.statics_over),
         kv("frames_unplaced", c.frames_unplaced),
         kv("detector_failed", c.detector_failed),
+        kv(
+            "last_detector_error",
+            c.last_detector_error.as_deref().unwrap_or(""),
+        ),
         kv("observations_over", c.observations_over),
         kv("beyond_range", c.beyond_range),
         kv("unmappable", c.unmappable),

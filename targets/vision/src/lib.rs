@@ -60,17 +60,20 @@ pub struct Detections {
     /// Each pixel's trunk score (0 = background … 255 = trunk), `width·height` long, for
     /// overlays.
     pub scores: Vec<u8>,
-    /// Trunk instances found in the scores that gave no trunk point, by cause: counted so
-    /// that a frame of trunks without depth is never read as a frame without trunks.
+    /// Trunk instances (parts after the depth split) found in the scores that gave no trunk
+    /// point, by cause: counted so that a frame of trunks without depth is never read as a
+    /// frame without trunks.
     pub unmeasured: Unmeasured,
 }
 
 /// Trunk instances a detector found and could not measure, by cause (a frame's, or summed).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Unmeasured {
-    /// No reliable depth inside the instance's mask (depth holes, sky, beyond the depth
-    /// camera's range or inside its minimum range), or a reference pixel that does not
-    /// deproject.
+    /// Too few valid depths (`depth.min_support_px`, within the depth range) in the
+    /// instance's mask and in the window round its reference pixel that the robust depth
+    /// falls back to (`vinepilot_core::depth::reliable_depth`; the paper's method searches the
+    /// whole image, so it seldom counts one): holes, sky, beyond or inside the depth camera's
+    /// range. An instance split by depth counts per part.
     pub no_depth: u64,
     /// Instances past the instance extractor's capacity of one frame
     /// (`vinepilot_core::config::MAX_INSTANCES`), never measured.

@@ -148,7 +148,7 @@ pub fn run(a: &DetectArgs) -> Result<(), CliError> {
     let u = found.unmeasured;
     if u.total() > 0 {
         crate::say!(
-            "{} trunk instances gave no point: {} without reliable depth in their mask, {} past the frame's {} instances",
+            "{} trunk instances gave no point: {} without enough valid depth in and around their mask, {} past the frame's {} instances",
             u.total(),
             u.no_depth,
             u.over_capacity,

@@ -314,6 +314,7 @@ fn node_report(brain: &Brain, m: &Measured) -> String {
         "statics_over": c.statics_over,
         "duplicates": c.duplicates,
         "detector_failed": c.detector_failed,
+        "last_detector_error": c.last_detector_error,
         "observations_over": c.observations_over,
         "beyond_range": c.beyond_range,
         "unmappable": c.unmappable,

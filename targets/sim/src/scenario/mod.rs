@@ -16,7 +16,8 @@ pub use parts::{
     Camera, DetectorKind, Object, ObjectKind, Odometry, RenderStyle, RobotKind, Task, World,
 };
 
-use check::{one_u32, schema_1, unread_camera_key};
+use check::{one_u32, schema_1};
+use parts::unread_camera_key;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 

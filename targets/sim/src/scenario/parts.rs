@@ -1,6 +1,16 @@
 //! The parts of a scenario file: the robot, the vineyard and its objects, the camera and
 //! detector, the task, and the odometry drift (`docs/scenarios.md` has every field's unit and
-//! default).
+//! default); and the camera keys that only one of the two detectors reads
+//! ([`unread_camera_key`]).
+//!
+//! A scenario that sets a camera key for the detector that would ignore it is refused, so that
+//! a file never says more than what runs. The oracle turns the truth into detections with its
+//! own error knobs (`miss_prob`, `post_detect_prob`, `false_positives_per_frame`,
+//! `depth_bias_m`); the `render` detector draws the world (`render_width_px`, `render_style`),
+//! runs the real segmenter, which makes its own errors, and drops trunks past
+//! `trunk_range_m`. Every `[camera]` field has a default, so the parsed [`Camera`] cannot tell
+//! a key that was set from one that was not: the check reads the keys from the TOML itself.
+//! No paper step: this is the simulator's set-up.
 
 use super::check::bend;
 use super::limits::{self, probability, render_width};
@@ -240,4 +250,94 @@ pub struct Odometry {
 
 fn objects<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Object>, D::Error> {
     limits::bounded(d, limits::MAX_OBJECTS, "objects")
+}
+
+/// `[camera]` keys read only by the `oracle` detector.
+pub(super) const ORACLE_ONLY: &[&str] = &[
+    "miss_prob",
+    "post_detect_prob",
+    "false_positives_per_frame",
+    "depth_bias_m",
+];
+
+/// `[camera]` keys read only by the `render` detector.
+pub(super) const RENDER_ONLY: &[&str] = &["render_width_px", "trunk_range_m", "render_style"];
+
+/// The first `[camera]` key of `text` that `detector` does not read, with the one-line
+/// message that refuses it; `None` if there is none (or the text is not TOML, which the
+/// caller has already reported).
+pub(super) fn unread_camera_key(
+    text: &str,
+    detector: DetectorKind,
+) -> Option<(&'static str, String)> {
+    let table = text.parse::<toml::Table>().ok()?;
+    let camera = table.get("camera")?.as_table()?;
+    let (unread, reads, other) = match detector {
+        DetectorKind::Oracle => (RENDER_ONLY, "render", "oracle"),
+        DetectorKind::Render => (ORACLE_ONLY, "oracle", "render"),
+    };
+    let key = unread.iter().find(|k| camera.contains_key(**k))?;
+    Some((
+        key,
+        format!(
+            "{key} is read only by the `{reads}` detector (this one is `{other}`): drop it or set detector = \"{reads}\""
+        ),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(camera: &str) -> String {
+        format!("schema = 1\nname = \"x\"\nrobot = \"hyqreal\"\n[camera]\n{camera}")
+    }
+
+    #[test]
+    fn each_detector_refuses_the_other_ones_keys_and_takes_its_own() {
+        for key in ORACLE_ONLY {
+            let oracle = scenario(&format!("{key} = 0.2\n"));
+            assert_eq!(unread_camera_key(&oracle, DetectorKind::Oracle), None);
+            let (k, m) = unread_camera_key(&oracle, DetectorKind::Render).expect(key);
+            assert_eq!(k, *key);
+            assert!(m.starts_with(&format!("{key} is read only by the `oracle` detector")));
+            assert!(m.ends_with("set detector = \"oracle\""), "{m}");
+        }
+        for (key, value) in RENDER_ONLY.iter().zip(["192", "4", "\"lab\""]) {
+            let render = scenario(&format!("{key} = {value}\n"));
+            assert_eq!(unread_camera_key(&render, DetectorKind::Render), None);
+            let (k, m) = unread_camera_key(&render, DetectorKind::Oracle).expect(key);
+            assert_eq!(k, *key);
+            assert!(m.contains("(this one is `oracle`)"), "{m}");
+        }
+        // Keys both read, and no camera table at all, are never refused.
+        for both in [
+            "range_m = 5",
+            "frame_hz = 2",
+            "depth_noise_m = 0.01",
+            "hole_fraction = 0.2",
+        ] {
+            for d in [DetectorKind::Oracle, DetectorKind::Render] {
+                assert_eq!(unread_camera_key(&scenario(both), d), None, "{both}");
+            }
+        }
+        assert_eq!(
+            unread_camera_key("schema = 1\n", DetectorKind::Render),
+            None
+        );
+    }
+
+    #[test]
+    fn dotted_and_inline_camera_keys_are_read_too() {
+        let dotted = "schema = 1\ncamera.miss_prob = 0.2\n";
+        assert_eq!(
+            unread_camera_key(dotted, DetectorKind::Render).map(|k| k.0),
+            Some("miss_prob")
+        );
+        let inline = "schema = 1\ncamera = { render_width_px = 128 }\n";
+        assert_eq!(
+            unread_camera_key(inline, DetectorKind::Oracle).map(|k| k.0),
+            Some("render_width_px")
+        );
+    }
 }
