@@ -374,82 +374,80 @@ fn detect_runs_a_yolo_export() {
     assert_eq!(j["detector"], "yolo");
 }
 
+/// The colour segmenter's trunks in a `w` x `h` frame of `rgb` and `depth` (metres), seen
+/// with focal length `f` px and the principal point at the centre.
+fn red_trunks(
+    rgb: &[u8],
+    depth: &[f32],
+    (w, h): (u32, u32),
+    f: f32,
+) -> vinepilot::perception::Detections {
+    use vinepilot::perception::{Rgb, colour::ColourSegmenter, find_trunks};
+    let cam = vinepilot_core::camera::Intrinsics::new(f, f, w as f32 / 2.0, h as f32 / 2.0, w, h);
+    let d = vinepilot_core::depth::DepthImage::metres(depth, w, h).unwrap();
+    let img = Rgb {
+        width: w,
+        height: h,
+        data: rgb,
+    };
+    let cfg = vinepilot_core::Config::robust().depth;
+    find_trunks(
+        &mut ColourSegmenter::default(),
+        &img,
+        &d,
+        &cam.unwrap(),
+        &cfg,
+    )
+    .unwrap()
+}
+
+/// Paints pixel (x, y) of a `w`-wide RGB buffer the lab's red.
+fn red(rgb: &mut [u8], w: u32, x: u32, y: u32) {
+    let i = 3 * (y * w + x) as usize;
+    rgb[i..i + 3].copy_from_slice(&[220, 30, 25]);
+}
+
 #[test]
 fn touching_trunks_at_different_depths_are_split() {
-    use vinepilot::perception::{Rgb, colour::ColourSegmenter, find_trunks};
-    use vinepilot_core::camera::Intrinsics;
-    use vinepilot_core::depth::DepthImage;
     // Two red bars that touch (columns 10..=19 at 1.5 m and 20..=29 at 2.5 m), one component.
     let (w, h) = (48u32, 40u32);
     let mut rgb = vec![120u8; (w * h * 3) as usize];
     let mut depth = vec![4.0f32; (w * h) as usize];
     for y in 5..35 {
         for x in 10..30 {
-            let i = (y * w + x) as usize;
-            rgb[3 * i..3 * i + 3].copy_from_slice(&[220, 30, 25]);
-            depth[i] = if x < 20 { 1.5 } else { 2.5 };
+            red(&mut rgb, w, x, y);
+            depth[(y * w + x) as usize] = if x < 20 { 1.5 } else { 2.5 };
         }
     }
-    let cam = Intrinsics::new(40.0, 40.0, 24.0, 20.0, w, h).unwrap();
-    let d = DepthImage::metres(&depth, w, h).unwrap();
-    let img = Rgb {
-        width: w,
-        height: h,
-        data: &rgb,
-    };
-    let cfg = vinepilot_core::Config::robust().depth;
-    let mut trunks = (find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg))
-        .unwrap()
-        .trunks;
+    let mut trunks = red_trunks(&rgb, &depth, (w, h), 40.0).trunks;
     trunks.sort_by(|a, b| a.depth_m.total_cmp(&b.depth_m));
     assert_eq!(trunks.len(), 2, "{trunks:?}");
     assert!((trunks[0].depth_m - 1.5).abs() < 1e-3 && (trunks[1].depth_m - 2.5).abs() < 1e-3);
     assert!(trunks[0].u < 20 && trunks[1].u >= 20, "{trunks:?}");
     // The same bars at one depth stay one trunk.
-    let flat = vec![2.0f32; (w * h) as usize];
-    let d = DepthImage::metres(&flat, w, h).unwrap();
-    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    let found = red_trunks(&rgb, &vec![2.0; (w * h) as usize], (w, h), 40.0);
     assert_eq!(found.trunks.len(), 1);
     assert_eq!(found.unmeasured.total(), 0);
     // The same bars with no depth return at all: no trunk point, and the instance is counted.
-    let holes = vec![0.0f32; (w * h) as usize];
-    let d = DepthImage::metres(&holes, w, h).unwrap();
-    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    let found = red_trunks(&rgb, &vec![0.0; (w * h) as usize], (w, h), 40.0);
     assert!(found.trunks.is_empty(), "{:?}", found.trunks);
-    assert_eq!(
-        (found.unmeasured.no_depth, found.unmeasured.over_capacity),
-        (1, 0)
-    );
+    let u = found.unmeasured;
+    assert_eq!((u.no_depth, u.over_capacity), (1, 0));
 }
 
 #[test]
 fn instances_past_a_frames_capacity_are_counted_not_lost_silently() {
-    use vinepilot::perception::{Rgb, colour::ColourSegmenter, find_trunks};
-    use vinepilot_core::camera::Intrinsics;
     use vinepilot_core::config::MAX_INSTANCES;
-    use vinepilot_core::depth::DepthImage;
     // Twenty red 5 x 5 squares, apart, at 2 m: four more than a frame's instances.
     let (w, h) = (120u32, 40u32);
     let mut rgb = vec![120u8; (w * h * 3) as usize];
     for k in 0..20u32 {
         let (x0, y0) = (2 + 11 * (k % 10), 5 + 20 * (k / 10));
-        for y in y0..y0 + 5 {
-            for x in x0..x0 + 5 {
-                let i = (y * w + x) as usize;
-                rgb[3 * i..3 * i + 3].copy_from_slice(&[220, 30, 25]);
-            }
+        for (x, y) in (x0..x0 + 5).flat_map(|x| (y0..y0 + 5).map(move |y| (x, y))) {
+            red(&mut rgb, w, x, y);
         }
     }
-    let depth = vec![2.0f32; (w * h) as usize];
-    let cam = Intrinsics::new(60.0, 60.0, 60.0, 20.0, w, h).unwrap();
-    let d = DepthImage::metres(&depth, w, h).unwrap();
-    let img = Rgb {
-        width: w,
-        height: h,
-        data: &rgb,
-    };
-    let cfg = vinepilot_core::Config::robust().depth;
-    let found = find_trunks(&mut ColourSegmenter::default(), &img, &d, &cam, &cfg).unwrap();
+    let found = red_trunks(&rgb, &vec![2.0; (w * h) as usize], (w, h), 60.0);
     let u = found.unmeasured;
     assert_eq!(found.trunks.len() as u64 + u.total(), 20, "{u:?}");
     assert_eq!(u.over_capacity, 20 - MAX_INSTANCES as u64, "{u:?}");
