@@ -68,13 +68,22 @@ pub fn check_dataset(dir: &Path, classes: &Classes) -> Result<Vec<(PathBuf, Path
     Ok(pairs)
 }
 
-/// The `*.jpg` files of `dir`, in order, each with its mask if there is one.
+/// The JPEG files of `dir` (`.jpg` or `.jpeg`, any case), in order, each with its mask if
+/// there is one. An entry of the folder that cannot be read is an error, not a skip.
 fn list(dir: &Path, classes: &Classes) -> Result<Vec<(PathBuf, Option<PathBuf>)>, String> {
-    let mut files: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: cannot read the dataset folder ({e})", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "jpg"))
-        .collect();
+    let cannot =
+        |e: std::io::Error| format!("{}: cannot read the dataset folder ({e})", dir.display());
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(cannot)? {
+        let p = e.map_err(cannot)?.path();
+        let jpeg = p
+            .extension()
+            .and_then(|x| x.to_str())
+            .is_some_and(|x| x.eq_ignore_ascii_case("jpg") || x.eq_ignore_ascii_case("jpeg"));
+        if jpeg {
+            files.push(p);
+        }
+    }
     files.sort();
     Ok(files
         .into_iter()
@@ -254,6 +263,10 @@ mod tests {
         .unwrap();
         let e = check_dataset(&d, &strict).unwrap_err();
         assert!(e.contains("pixel (0, 0) has colour #ffffff"), "{e}");
+        // A camera's upper-case `.JPG` (or `.jpeg`) is read too, never skipped.
+        std::fs::copy(d.join("a.jpg"), d.join("b.JPG")).unwrap();
+        std::fs::copy(d.join("a_label.png"), d.join("b_label.png")).unwrap();
+        assert_eq!(check_dataset(&d, &classes).unwrap().len(), 2);
         std::fs::remove_dir_all(&d).unwrap();
     }
 }
