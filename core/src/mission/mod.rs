@@ -213,8 +213,11 @@ impl Navigator {
     /// One camera frame into the landmarks; a full table is reported when an episode starts.
     fn frame(&mut self, batch: &[crate::Observation]) {
         // Paused or degraded, the target is the one the mission resumes to: kept all the same.
-        let target =
-            (self.machine.state().target()).or_else(|| self.machine.inner().resume_target());
+        let target = self
+            .machine
+            .state()
+            .target()
+            .or_else(|| self.machine.inner().resume_target());
         let runs = matches!(
             self.state(),
             StateId::Searching | StateId::Selecting | StateId::Approaching | StateId::Working

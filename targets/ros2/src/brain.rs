@@ -408,8 +408,10 @@ impl Brain {
             (Some(cam), Some(mount), Ok(odom)) => Some((*cam, *mount, odom)),
             (_, None, _) => {
                 // The missing link of the static chain, once the camera's frame is known.
-                let why =
-                    (self.frames.mount_error()).unwrap_or("no static transform to the camera yet");
+                let why = self
+                    .frames
+                    .mount_error()
+                    .unwrap_or("no static transform to the camera yet");
                 self.counts.note_skip(why);
                 None
             }
