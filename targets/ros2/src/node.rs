@@ -334,9 +334,16 @@ fn serve(
         }
         Ok(())
     })();
-    // The robot is told to stand even when the loop failed; the loop's error is the one told.
-    let down = io.shutdown(brain);
-    r.and(down)
+    // The robot is told to stand even when the loop failed. When both fail, the loop's error is
+    // returned and the failed stop (or Nav2 cancel) is still told, on stderr: a robot that may
+    // still be walking must not go unreported.
+    match (r, io.shutdown(brain)) {
+        (Err(e), Err(down)) => {
+            eprintln!("node: {down} (after the loop failed)");
+            Err(e)
+        }
+        (r, down) => r.and(down),
+    }
 }
 
 /// The system clock, nanoseconds since the epoch (the clock of DDS's reception times).

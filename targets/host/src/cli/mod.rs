@@ -14,6 +14,7 @@ mod demo;
 mod detect;
 pub mod error;
 mod help;
+mod node_out;
 pub mod out;
 pub mod paths;
 mod render_scenes;

@@ -4,19 +4,18 @@
 //! robot and writes its recording and report.
 
 use super::error::{CliError, runtime, usage};
+use super::node_out::{Log, Shared, node_report, summary_line, write_recording};
 use super::paths::Paths;
 use super::values::{Method, number_in, working_px};
 use crate::vplog::Recorder;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use vinepilot_core::mission::{Command, Event};
-use vinepilot_core::{Config, Instant};
+use vinepilot_core::Config;
 use vinepilot_ros2::brain::Brain;
-use vinepilot_ros2::node::{Measured, Timed};
+use vinepilot_ros2::node::Timed;
 use vinepilot_ros2::params::{GoalMode, Params};
 use vinepilot_ros2::robot::Pace;
-use vinepilot_ros2::status::Bad;
 use vinepilot_sim::robot::RobotModel;
 use vinepilot_sim::scenario::{self, RobotKind};
 
@@ -105,36 +104,6 @@ pub struct NodeArgs {
     /// Overwrite output files.
     #[arg(long)]
     force: bool,
-}
-
-/// The recording, and whether it stopped at the log limit.
-struct Log {
-    rec: Recorder,
-    full: bool,
-}
-
-/// An event sink the CLI keeps a handle on, so the recording can be finished after the run.
-/// It stops recording (and says so at the end) before the log would pass what `replay`
-/// reads, [`crate::vplog::MAX_LOG_BYTES`].
-struct Shared(Arc<Mutex<Log>>);
-
-impl vinepilot_sim::EventSink for Shared {
-    fn event(&mut self, now: Instant, event: &Event<'_>) {
-        if let Ok(mut l) = self.0.lock() {
-            let room = crate::vplog::MAX_LOG_BYTES as usize - 2 * vinepilot_core::wire::MAX_FRAME;
-            l.full |= l.rec.len() >= room;
-            if !l.full {
-                l.rec.event(now, event);
-            }
-        }
-    }
-    fn commands(&mut self, cmds: &[Command]) {
-        if let Ok(mut l) = self.0.lock()
-            && !l.full
-        {
-            l.rec.commands(cmds);
-        }
-    }
 }
 
 /// Sets `stop` on Ctrl-C or SIGTERM.
@@ -229,118 +198,37 @@ pub fn node(a: &NodeArgs) -> Result<(), CliError> {
     drop(brain.take_recorder());
     let mut said = vec![summary_line(&brain, &m)];
     let mut full = None;
+    // Every output is attempted even when one fails, so a failed recording still leaves the
+    // report (and the other way round); every failure is told, the node's own first.
+    let mut failed = Vec::new();
+    if let Err(e) = &served {
+        failed.push(format!("the node stopped: {e}"));
+    }
     if let (Some(path), Some(r)) = (&a.record, rec) {
-        let Log { rec: r, full: cut } = Arc::try_unwrap(r)
-            .map_err(|_| runtime("the recording is still in use"))?
-            .into_inner()
-            .map_err(|_| runtime("the recording was poisoned by a panic"))?;
-        let (events, live) = (r.events(), r.live_commands().to_vec());
-        if cut {
-            full = Some(format!(
-                "the recording stopped after {events} events: a log holds at most {} MiB (what replay reads)",
-                crate::vplog::MAX_LOG_BYTES >> 20
-            ));
-        }
-        let bytes = r.finish().map_err(runtime)?;
-        std::fs::write(path, &bytes)
-            .map_err(|e| runtime(format!("cannot write {}: {e}", path.display())))?;
-        said.push(format!("{events} events in {}", path.display()));
-        if let Some(c) = &a.record_commands {
-            std::fs::write(c, &live)
-                .map_err(|e| runtime(format!("cannot write {}: {e}", c.display())))?;
+        match write_recording(path, a.record_commands.as_deref(), r) {
+            Ok((events, cut)) => {
+                full = cut;
+                said.push(format!("{events} events in {}", path.display()));
+            }
+            Err(e) => failed.push(e),
         }
     }
-    if let Some(path) = &a.report {
-        let j = node_report(&brain, &m);
-        std::fs::write(path, j)
-            .map_err(|e| runtime(format!("cannot write {}: {e}", path.display())))?;
+    if let Some(path) = &a.report
+        && let Err(e) = std::fs::write(path, node_report(&brain, &m))
+    {
+        failed.push(format!("cannot write {}: {e}", path.display()));
     }
-    served.map_err(|e| runtime(format!("the node stopped: {e}")))?;
+    if let Some((first, rest)) = failed.split_first() {
+        for e in rest {
+            eprintln!("error: {e}");
+        }
+        return Err(runtime(first.clone()));
+    }
     crate::say!("{}", said.join("; "));
     match full {
         Some(why) => Err(runtime(why)),
         None => Ok(()),
     }
-}
-
-/// The median and 99th percentile of `v`, milliseconds.
-pub fn median_p99(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let at = |q: f64| s[((s.len() - 1) as f64 * q).round() as usize];
-    (at(0.5), at(0.99))
-}
-
-fn summary_line(brain: &Brain, m: &Measured) -> String {
-    let c = &brain.counts;
-    let (med, p99) = median_p99(&m.added_ms);
-    let (pm, _) = median_p99(&m.perception_ms);
-    format!(
-        "node: {:?}; {} frames fed, {} skipped, {} bad inputs; {} goals, {} task calls; added latency median {med:.2} ms, p99 {p99:.2} ms (perception median {pm:.1} ms)",
-        brain.nav().state(),
-        c.frames_fed,
-        c.frames_skipped,
-        c.bad_total(),
-        c.goals_out,
-        c.tasks_out
-    )
-}
-
-fn node_report(brain: &Brain, m: &Measured) -> String {
-    let c = &brain.counts;
-    let (med, p99) = median_p99(&m.added_ms);
-    let (pm, pp99) = median_p99(&m.perception_ms);
-    let (im, ip99) = median_p99(&m.since_image_ms);
-    let num = |v: f64| {
-        if v.is_finite() {
-            serde_json::json!(v)
-        } else {
-            serde_json::Value::Null
-        }
-    };
-    let j = serde_json::json!({
-        "schema": "vinepilot.node.v1",
-        "state": format!("{:?}", brain.nav().state()),
-        "frames_fed": c.frames_fed,
-        "frames_skipped": c.frames_skipped,
-        "first_skip": c.first_skip,
-        "last_skip": c.last_skip,
-        "frames_dropped": c.frames_dropped,
-        "depth_dropped": c.depth_dropped,
-        "frames_unplaced": c.frames_unplaced,
-        "statics_over": c.statics_over,
-        "duplicates": c.duplicates,
-        "detector_failed": c.detector_failed,
-        "last_detector_error": c.last_detector_error,
-        "observations_over": c.observations_over,
-        "beyond_range": c.beyond_range,
-        "unmappable": c.unmappable,
-        "unmeasured": c.unmeasured,
-        "bad_input": {
-            "encoding": c.bad[Bad::Encoding as usize],
-            "size": c.bad[Bad::Size as usize],
-            "step": c.bad[Bad::Step as usize],
-            "camera_info": c.bad[Bad::CameraInfo as usize],
-            "odometry": c.bad[Bad::Odometry as usize],
-            "last": c.last_bad,
-        },
-        "goals_out": c.goals_out,
-        "tasks_out": c.tasks_out,
-        "task_timeouts": c.task_timeouts,
-        "stale_outcomes": c.stale_outcomes,
-        "calls_abandoned": c.calls_abandoned,
-        "latency_ms": {
-            "frames": m.added_ms.len(),
-            "frames_beyond_the_sample_limit": m.beyond,
-            "added_median": num(med), "added_p99": num(p99),
-            "perception_median": num(pm), "perception_p99": num(pp99),
-            "since_image_median": num(im), "since_image_p99": num(ip99),
-        },
-    });
-    format!("{j:#}\n")
 }
 
 /// The flags of `vinepilot sim-robot`.
@@ -394,7 +282,7 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
     ));
     let r = vinepilot_ros2::robot::run(&mut robot, dom, pace, &stop).map_err(runtime)?;
     let targets = r.visits.vines.len();
-    let line = format!(
+    let mut line = format!(
         "sim-robot: {} of {targets} vines visited ({} tasks at posts, {} at nothing), {} goals, node {} after {:.1} s simulated",
         r.visits.visited(),
         r.visits.at_posts,
@@ -403,6 +291,19 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
         r.final_state,
         r.sim_s
     );
+    if r.goals_refused > 0 {
+        let why = r.last_refusal.as_deref().unwrap_or("?");
+        line.push_str(&format!(
+            "; {} goals refused (last: {why})",
+            r.goals_refused
+        ));
+    }
+    if r.task_trunks_unread > 0 {
+        line.push_str(&format!(
+            "; {} tasks without a readable task_trunk",
+            r.task_trunks_unread
+        ));
+    }
     if let Some(path) = &a.report {
         let goals: Vec<_> = r
             .goals
@@ -421,6 +322,9 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
             "sim_s": r.sim_s,
             "republished_frames": r.republished,
             "goals_of_unknown_kind": r.unknown_kinds,
+            "goals_refused": r.goals_refused,
+            "last_goal_refusal": r.last_refusal,
+            "tasks_without_trunk": r.task_trunks_unread,
             "goals": goals,
         });
         std::fs::write(path, format!("{j:#}\n"))
