@@ -261,6 +261,9 @@ fn closed_loop(mode: &str, domain: u16) {
     assert_eq!(robot["vines_visited"], 20, "{robot:#}");
     assert_eq!(robot["final_state"], "RowComplete");
     assert_eq!(report["state"], "RowComplete");
+    // Every goal was walked to and every task call named its trunk.
+    assert_eq!(robot["goals_refused"], 0, "{robot:#}");
+    assert_eq!(robot["tasks_without_trunk"], 0, "{robot:#}");
     // The latency was measured.
     assert!(report["latency_ms"]["frames"].as_u64().unwrap() > 100);
 }

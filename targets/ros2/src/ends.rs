@@ -60,6 +60,13 @@ pub(crate) struct Seen {
     pub(crate) answered: u64,
     /// Goals whose kind was not in the status's goal log.
     pub(crate) unknown_kinds: u64,
+    /// Goals the walking model refused (the robot stood instead).
+    pub(crate) goals_refused: u64,
+    /// The last refusal's reason.
+    pub(crate) last_refusal: Option<String>,
+    /// Task calls whose `task_trunk` the status lacked or did not hold as `x,y` metres (the
+    /// task was scored without a trunk position).
+    pub(crate) task_trunks_unread: u64,
 }
 
 /// The status's number `key` (`None`: missing or not a number, which lockstep never takes

@@ -55,6 +55,12 @@ pub struct RobotRun {
     pub republished: u64,
     /// Goals whose kind the status's goal log no longer held (walked to as walks ahead).
     pub unknown_kinds: u64,
+    /// Goals the walking model refused (it stood instead).
+    pub goals_refused: u64,
+    /// The last refusal's reason.
+    pub last_refusal: Option<String>,
+    /// Task calls whose trunk position the status lacked or garbled (scored without it).
+    pub task_trunks_unread: u64,
 }
 
 /// Runs `robot` against a node on DDS domain `domain` until the row is done (or the
@@ -106,6 +112,9 @@ pub fn run(
         sim_s: 0.0,
         republished: 0,
         unknown_kinds: 0,
+        goals_refused: 0,
+        last_refusal: None,
+        task_trunks_unread: 0,
     };
     let mut sent = Sent::default();
     publish_pose(&e, &robot.pose(), &mut sent)?;
@@ -164,6 +173,9 @@ pub fn run(
         .to_string();
     run.sim_s = robot.now().as_micros() as f64 / 1e6;
     run.unknown_kinds = seen.unknown_kinds;
+    run.goals_refused = seen.goals_refused;
+    run.last_refusal = seen.last_refusal.clone();
+    run.task_trunks_unread = seen.task_trunks_unread;
     Ok(run)
 }
 
@@ -195,7 +207,9 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
         match kind {
             's' => robot.stop(),
             k => {
-                if robot.go_to(pose, k == 't').is_err() {
+                if let Err(why) = robot.go_to(pose, k == 't') {
+                    seen.goals_refused += 1;
+                    seen.last_refusal = Some(why);
                     robot.stop();
                 }
             }
@@ -207,6 +221,9 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
             let (x, y) = v.split_once(',')?;
             Some((x.parse().ok()?, y.parse().ok()?))
         });
+        if trunk.is_none() {
+            seen.task_trunks_unread += 1;
+        }
         robot.start_task(trunk);
         seen.task_started = true;
     }
