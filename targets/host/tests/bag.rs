@@ -191,6 +191,8 @@ struct Parts {
     depth_size: (u32, u32),
     camera_info: bool,
     backwards_odometry: bool,
+    /// The odometry's fifth pose has a NaN x.
+    nan_odometry: bool,
 }
 
 impl Default for Parts {
@@ -200,6 +202,7 @@ impl Default for Parts {
             depth_size: (64, 48),
             camera_info: true,
             backwards_odometry: false,
+            nan_odometry: false,
         }
     }
 }
@@ -221,7 +224,12 @@ fn small_bag(path: &Path, p: &Parts) {
         } else {
             ns
         };
-        let mut odom = odometry_message(ns, Pose2::new(k as f32 * 0.03, 0.0, 0.0), [0.3, 0.0, 0.0]);
+        let x = if p.nan_odometry && k == 4 {
+            f32::NAN
+        } else {
+            k as f32 * 0.03
+        };
+        let mut odom = odometry_message(ns, Pose2::new(x, 0.0, 0.0), [0.3, 0.0, 0.0]);
         odom.header.stamp = Time::from_nanos(stamp);
         w.write(topics::ODOM, "nav_msgs/msg/Odometry", ns, &odom)
             .unwrap();
@@ -296,6 +304,37 @@ fn a_small_recording_runs_and_every_bad_one_is_a_one_line_error() {
     let r = json(&d.join("ok/report.json"));
     assert_eq!(r["frames"]["processed"], 5, "{r}");
     assert_eq!(r["frames"]["colour"], 5);
+
+    assert!(
+        !r["notes"].to_string().contains("not finite"),
+        "a good recording has no such note: {r}"
+    );
+
+    // A pose that is not finite is skipped and said, not fed to the navigator.
+    let nan = d.join("nan.mcap");
+    small_bag(
+        &nan,
+        &Parts {
+            nan_odometry: true,
+            ..Parts::default()
+        },
+    );
+    let o = vinepilot(&[
+        "bag",
+        nan.to_str().unwrap(),
+        "--out",
+        d.join("nan").to_str().unwrap(),
+    ]);
+    ok(&o, "bag on a recording with a NaN pose");
+    let r = json(&d.join("nan/report.json"));
+    assert_eq!(r["frames"]["processed"], 5, "{r}");
+    assert!(
+        r["notes"]
+            .as_array()
+            .is_some_and(|n| n.iter().any(|s| s.as_str()
+                == Some("1 poses had a coordinate, heading or twist that is not finite, skipped"))),
+        "{r}"
+    );
 
     let bytes = std::fs::read(&good).unwrap();
     let truncated = d.join("truncated.mcap");

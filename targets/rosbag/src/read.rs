@@ -132,8 +132,24 @@ pub struct Index {
     pub statics: Vec<TransformStamped>,
     /// Operator messages that were not `start` or `estop`, skipped.
     pub unknown_presses: u64,
+    /// Poses (odometry or transforms) with a coordinate, heading or twist that is not finite,
+    /// skipped: the navigator would refuse them, and they would poison the interpolation
+    /// between their neighbours.
+    pub poses_not_finite: u64,
     /// A simulated recording's ground truth (`sim --bag`), if the bag has it.
     pub truth: Truth,
+}
+
+impl Index {
+    /// Keeps `p` if its pose (and twist, if any) is finite; counts it otherwise.
+    fn push_pose(&mut self, p: PoseSample) {
+        let twist_ok = p.twist.is_none_or(|t| t.iter().all(|v| v.is_finite()));
+        if p.pose.is_finite() && twist_ok {
+            self.poses.push(p);
+        } else {
+            self.poses_not_finite += 1;
+        }
+    }
 }
 
 /// The ground truth a simulated recording carries ([`crate::topics::TRUTH_POSE`] and the
@@ -374,7 +390,7 @@ pub fn index(path: &Path, topics: &Topics) -> Result<Index, BagError> {
                 let ns = stamp(&o.header, t, k)?;
                 mono.check(&t.topic, k, ns)?;
                 let (p, tw) = (&o.pose.pose, &o.twist.twist);
-                ix.poses.push(PoseSample {
+                ix.push_pose(PoseSample {
                     ns,
                     seq,
                     pose: Pose2::new(
@@ -399,7 +415,7 @@ pub fn index(path: &Path, topics: &Topics) -> Result<Index, BagError> {
                     let ns = stamp(&tr.header, t, k)?;
                     mono.check(&format!("{topic} {parent}→{child}"), k, ns)?;
                     let (p, q) = (&tr.transform.translation, &tr.transform.rotation);
-                    ix.poses.push(PoseSample {
+                    ix.push_pose(PoseSample {
                         ns,
                         seq,
                         pose: Pose2::new(p.x as f32, p.y as f32, yaw_of(q)),

@@ -246,6 +246,12 @@ impl Outcome {
                 info.distortion_model
             ));
         }
+        if ix.poses_not_finite > 0 {
+            notes.push(format!(
+                "{} poses had a coordinate, heading or twist that is not finite, skipped",
+                ix.poses_not_finite
+            ));
+        }
         if ix.unknown_presses > 0 {
             notes.push(format!(
                 "{} operator messages were neither start nor estop, skipped",
