@@ -107,12 +107,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--data", required=True, help="real dataset folder with train/ valid/ test/")
     ap.add_argument("--out", required=True, help="output folder for the ONNX model and metrics")
-    ap.add_argument("--epochs", type=int, default=300)
+    ap.add_argument("--epochs", type=int, default=450)
     ap.add_argument("--strong-aug", action="store_true",
                     help="also random rotation (up to 12 degrees), saturation, blur and sensor noise")
-    ap.add_argument("--rotate-real", type=float, default=0.0, metavar="DEG",
+    ap.add_argument("--rotate-real", type=float, default=30.0, metavar="DEG",
                     help="rotate half the real training images by an angle drawn from ±DEG degrees, "
-                         "corners black (0..90; 0: off, the shipped model); the rendered crops are "
+                         "corners black (0..90; 0: off; 30: the shipped model); the rendered crops are "
                          "never rotated (the robot's camera is upright)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--scenes", default="target/train-scenes",
@@ -306,7 +306,7 @@ def main():
            "rendered_seeds": {"train": TRAIN_SEED, "train_sparse": SPARSE_SEED, "train_lookalike": LOOKALIKE_SEED, "select": SELECT_SEED, "heldout": HELDOUT_SEED},
            "rendered_counts": {"train": a.scene_count, "train_sparse": a.sparse_count, "train_lookalike": a.lookalike_count, "select": a.select_count, "heldout": a.heldout_count},
            "ema": a.ema, "small_post_px": a.small_post_px,
-           "threads": a.threads, "train_seconds": round(time.time() - t0, 1),
+           "threads": a.threads, "torch_version": torch.__version__, "train_seconds": round(time.time() - t0, 1),
            "onnx_bytes": os.path.getsize(onnx_path), "figures": figures, "history": history}
     json.dump(out, open(os.path.join(a.out, "trunk-seg.metrics.json"), "w"), indent=2)
 
