@@ -289,19 +289,24 @@ fn refused(path: &Path, extra: &[&str], want: &str, out: &Path) {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// `vinepilot bag` on `path` into `out`, which must succeed; its `report.json`.
+fn bag_report(path: &Path, out: &Path, what: &str) -> serde_json::Value {
+    let o = vinepilot(&[
+        "bag",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o, &format!("bag on {what}"));
+    json(&out.join("report.json"))
+}
+
 #[test]
 fn a_small_recording_runs_and_every_bad_one_is_a_one_line_error() {
     let d = dir("bad");
     let good = d.join("good.mcap");
     small_bag(&good, &Parts::default());
-    let o = vinepilot(&[
-        "bag",
-        good.to_str().unwrap(),
-        "--out",
-        d.join("ok").to_str().unwrap(),
-    ]);
-    ok(&o, "bag on a small recording");
-    let r = json(&d.join("ok/report.json"));
+    let r = bag_report(&good, &d.join("ok"), "a small recording");
     assert_eq!(r["frames"]["processed"], 5, "{r}");
     assert_eq!(r["frames"]["colour"], 5);
 
@@ -319,14 +324,7 @@ fn a_small_recording_runs_and_every_bad_one_is_a_one_line_error() {
             ..Parts::default()
         },
     );
-    let o = vinepilot(&[
-        "bag",
-        nan.to_str().unwrap(),
-        "--out",
-        d.join("nan").to_str().unwrap(),
-    ]);
-    ok(&o, "bag on a recording with a NaN pose");
-    let r = json(&d.join("nan/report.json"));
+    let r = bag_report(&nan, &d.join("nan"), "a recording with a NaN pose");
     assert_eq!(r["frames"]["processed"], 5, "{r}");
     assert!(
         r["notes"]

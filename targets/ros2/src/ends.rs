@@ -58,15 +58,23 @@ pub(crate) struct Seen {
     pub(crate) owed: Vec<(ros2_client::action::GoalId, GoalStatusEnum)>,
     /// Task replies and action results sent (the node's `outcomes_in` counts them in).
     pub(crate) answered: u64,
-    /// Goals whose kind was not in the status's goal log.
-    pub(crate) unknown_kinds: u64,
+    /// What could not be acted on as the node meant it.
+    pub(crate) troubles: Troubles,
+}
+
+/// What sim-robot could not act on as the node meant it, counted (in [`Seen`] while it runs,
+/// then in its [`crate::robot::RobotRun`]).
+#[derive(Clone, Debug, Default)]
+pub struct Troubles {
+    /// Goals whose kind the status's goal log no longer held (walked to as walks ahead).
+    pub unknown_kinds: u64,
     /// Goals the walking model refused (the robot stood instead).
-    pub(crate) goals_refused: u64,
+    pub goals_refused: u64,
     /// The last refusal's reason.
-    pub(crate) last_refusal: Option<String>,
+    pub last_refusal: Option<String>,
     /// Task calls whose `task_trunk` the status lacked or did not hold as `x,y` metres (the
     /// task was scored without a trunk position).
-    pub(crate) task_trunks_unread: u64,
+    pub task_trunks_unread: u64,
 }
 
 /// The status's number `key` (`None`: missing or not a number, which lockstep never takes

@@ -12,6 +12,7 @@
 //! `--realtime` instead steps every 100 ms of wall time and waits for nothing.
 
 use crate::dds::{self, err};
+pub use crate::ends::Troubles;
 use crate::ends::{
     Ends, Seen, Sent, answer, ends, num, publish_frame, publish_pose, send_frame, take,
 };
@@ -53,14 +54,8 @@ pub struct RobotRun {
     pub sim_s: f64,
     /// Frames published again after a lockstep timeout.
     pub republished: u64,
-    /// Goals whose kind the status's goal log no longer held (walked to as walks ahead).
-    pub unknown_kinds: u64,
-    /// Goals the walking model refused (it stood instead).
-    pub goals_refused: u64,
-    /// The last refusal's reason.
-    pub last_refusal: Option<String>,
-    /// Task calls whose trunk position the status lacked or garbled (scored without it).
-    pub task_trunks_unread: u64,
+    /// Goals and task calls it could not act on as the node meant them.
+    pub troubles: Troubles,
 }
 
 /// Runs `robot` against a node on DDS domain `domain` until the row is done (or the
@@ -111,10 +106,7 @@ pub fn run(
         final_state: String::new(),
         sim_s: 0.0,
         republished: 0,
-        unknown_kinds: 0,
-        goals_refused: 0,
-        last_refusal: None,
-        task_trunks_unread: 0,
+        troubles: Troubles::default(),
     };
     let mut sent = Sent::default();
     publish_pose(&e, &robot.pose(), &mut sent)?;
@@ -172,10 +164,7 @@ pub fn run(
         .unwrap_or("?")
         .to_string();
     run.sim_s = robot.now().as_micros() as f64 / 1e6;
-    run.unknown_kinds = seen.unknown_kinds;
-    run.goals_refused = seen.goals_refused;
-    run.last_refusal = seen.last_refusal.clone();
-    run.task_trunks_unread = seen.task_trunks_unread;
+    run.troubles = std::mem::take(&mut seen.troubles);
     Ok(run)
 }
 
@@ -198,7 +187,7 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
             .unwrap_or_else(|| {
                 // More goals in one step than the log holds: walked to, without the
                 // controller's trunk offset, and counted.
-                seen.unknown_kinds += 1;
+                seen.troubles.unknown_kinds += 1;
                 'w'
             });
         let (pose, k) = seen.goals[i];
@@ -208,8 +197,8 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
             's' => robot.stop(),
             k => {
                 if let Err(why) = robot.go_to(pose, k == 't') {
-                    seen.goals_refused += 1;
-                    seen.last_refusal = Some(why);
+                    seen.troubles.goals_refused += 1;
+                    seen.troubles.last_refusal = Some(why);
                     robot.stop();
                 }
             }
@@ -222,7 +211,7 @@ fn act(robot: &mut SimRobot, seen: &mut Seen) {
             Some((x.parse().ok()?, y.parse().ok()?))
         });
         if trunk.is_none() {
-            seen.task_trunks_unread += 1;
+            seen.troubles.task_trunks_unread += 1;
         }
         robot.start_task(trunk);
         seen.task_started = true;

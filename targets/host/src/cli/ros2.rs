@@ -218,11 +218,12 @@ pub fn node(a: &NodeArgs) -> Result<(), CliError> {
     {
         failed.push(format!("cannot write {}: {e}", path.display()));
     }
-    if let Some((first, rest)) = failed.split_first() {
-        for e in rest {
+    let mut failed = failed.into_iter();
+    if let Some(first) = failed.next() {
+        for e in failed {
             eprintln!("error: {e}");
         }
-        return Err(runtime(first.clone()));
+        return Err(runtime(first));
     }
     crate::say!("{}", said.join("; "));
     match full {
@@ -291,17 +292,17 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
         r.final_state,
         r.sim_s
     );
-    if r.goals_refused > 0 {
-        let why = r.last_refusal.as_deref().unwrap_or("?");
+    if r.troubles.goals_refused > 0 {
+        let why = r.troubles.last_refusal.as_deref().unwrap_or("?");
         line.push_str(&format!(
             "; {} goals refused (last: {why})",
-            r.goals_refused
+            r.troubles.goals_refused
         ));
     }
-    if r.task_trunks_unread > 0 {
+    if r.troubles.task_trunks_unread > 0 {
         line.push_str(&format!(
             "; {} tasks without a readable task_trunk",
-            r.task_trunks_unread
+            r.troubles.task_trunks_unread
         ));
     }
     if let Some(path) = &a.report {
@@ -321,10 +322,10 @@ pub fn sim_robot(a: &SimRobotArgs) -> Result<(), CliError> {
             "final_state": r.final_state,
             "sim_s": r.sim_s,
             "republished_frames": r.republished,
-            "goals_of_unknown_kind": r.unknown_kinds,
-            "goals_refused": r.goals_refused,
-            "last_goal_refusal": r.last_refusal,
-            "tasks_without_trunk": r.task_trunks_unread,
+            "goals_of_unknown_kind": r.troubles.unknown_kinds,
+            "goals_refused": r.troubles.goals_refused,
+            "last_goal_refusal": r.troubles.last_refusal,
+            "tasks_without_trunk": r.troubles.task_trunks_unread,
             "goals": goals,
         });
         std::fs::write(path, format!("{j:#}\n"))
