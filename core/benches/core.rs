@@ -235,5 +235,35 @@ fn mission(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, observation, depth, rows, mission);
+/// Instances of a 640x480 score map as the perception path gives it: four upright trunks
+/// 24 px wide over the lower two thirds, background elsewhere.
+fn instances(c: &mut Criterion) {
+    let (w, h) = (640u32, 480u32);
+    let n = (w * h) as usize;
+    let mask: Vec<u8> = (0..n)
+        .map(|i| {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            let trunk = [100u32, 250, 400, 550].iter().any(|c| x.abs_diff(*c) < 12) && y > 150;
+            if trunk { 230 } else { 10 }
+        })
+        .collect();
+    let (mut scratch, mut labels) = (vec![0u16; n], vec![0u8; n]);
+    c.bench_function("instances_640x480_four_trunks", |b| {
+        b.iter(|| {
+            let i = vinepilot_core::instance::extract(
+                black_box(&mask),
+                w,
+                h,
+                128,
+                20,
+                &mut scratch,
+                &mut labels,
+            )
+            .unwrap();
+            black_box(i.items.len())
+        })
+    });
+}
+
+criterion_group!(benches, observation, depth, rows, mission, instances);
 criterion_main!(benches);

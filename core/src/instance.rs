@@ -227,15 +227,15 @@ pub fn extract(
         items: Vec::new(),
         dropped,
     };
-    for i in 0..n {
-        let r = scratch.get(i).copied().unwrap_or(0);
-        let label = keep
-            .iter()
-            .position(|(k, _)| *k == r && r != 0)
-            .map_or(0, |p| p as u8 + 1);
-        if let Some(l) = labels.get_mut(i) {
-            *l = label;
-        }
+    for (l, &r) in labels.iter_mut().zip(scratch.iter()) {
+        // Most pixels are background: no search for them.
+        *l = if r == 0 {
+            0
+        } else {
+            keep.iter()
+                .position(|(k, _)| *k == r)
+                .map_or(0, |p| p as u8 + 1)
+        };
     }
     for (idx, (r, area)) in keep.iter().enumerate() {
         let Some(a) = acc.get(*r as usize).copied() else {
@@ -248,12 +248,16 @@ pub fn extract(
             x1: a.x1,
             y1: a.y1,
         };
-        let _ = out.items.push(Instance {
+        let instance = Instance {
             label,
             area_px: *area,
             bbox,
             reference: reference_pixel(labels, w, label, bbox),
-        });
+        };
+        // `keep` holds at most MAX_INSTANCES, so this never fails; were it to, it is counted.
+        if out.items.push(instance).is_err() {
+            out.dropped += 1;
+        }
     }
     Ok(out)
 }

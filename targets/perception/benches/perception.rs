@@ -1,6 +1,8 @@
 //! One 640x480 RGB + depth frame to trunk points on one thread: the shipped trunk model (tract,
 //! working resolution 192x144), instances, per-instance robust depth, deprojection. Recorded in
-//! `docs/performance.md`.
+//! `docs/performance.md`. Then the frame's parts outside the network, each alone: the resize to
+//! the working resolution, the softmax of the network's scores, and the trunk scores scaled back
+//! to the frame.
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -71,6 +73,37 @@ fn frame(c: &mut Criterion) {
     c.bench_function("segment_640x480", |b| {
         b.iter(|| {
             vinepilot_perception::Segmenter::segment(&mut m, &img, &mut scores).unwrap();
+            black_box(scores[0])
+        })
+    });
+    // The glue around the network, on its own: the frame to CHW floats at the working
+    // resolution, the softmax of a [3, wh, ww] output (scores spread as a trained model's:
+    // -30..30), and one class's probabilities back to 640x480 scores.
+    c.bench_function(&format!("resize_640x480_to_{ww}x{wh}"), |b| {
+        b.iter(|| black_box(vinepilot_perception::resample::to_chw(&img, ww, wh)[0]))
+    });
+    let plane = (ww * wh) as usize;
+    let logits: Vec<f32> = (0..3 * plane)
+        .map(|i| ((i as u64).wrapping_mul(2_654_435_761) % 6001) as f32 / 100.0 - 30.0)
+        .collect();
+    c.bench_function(&format!("softmax_3x{ww}x{wh}"), |b| {
+        b.iter(|| {
+            let mut v = logits.clone();
+            vinepilot_perception::onnx::softmax_planes(&mut v, 3);
+            black_box(v[0])
+        })
+    });
+    let prob: Vec<f32> = logits[..plane].iter().map(|x| 0.5 + x / 60.0).collect();
+    c.bench_function(&format!("scores_{ww}x{wh}_to_640x480"), |b| {
+        b.iter(|| {
+            vinepilot_perception::resample::upsample_scores(
+                &prob,
+                ww as usize,
+                wh as usize,
+                w as usize,
+                h as usize,
+                &mut scores,
+            );
             black_box(scores[0])
         })
     });

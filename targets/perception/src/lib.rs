@@ -19,6 +19,7 @@ pub mod io;
 pub mod limits;
 pub mod onnx;
 pub mod resample;
+pub mod softmax;
 pub mod split;
 pub mod yolo;
 

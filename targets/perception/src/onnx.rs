@@ -6,8 +6,9 @@
 //! with C = 3 the probabilities of background, trunk and post, with C = 1 the trunk probability
 //! alone (the models before issue 15); s = 1, 2 or 4. A model whose output is named `logits`
 //! (the shipped one: full resolution, s = 1) gives the scores before the softmax, and the
-//! softmax over C (a sigmoid for C = 1) is taken here ([`softmax_planes`]): tract runs it
-//! inside the graph several times slower (`docs/performance.md`). Any other output name means
+//! softmax over C (a sigmoid for C = 1) is taken here ([`softmax_planes`], from
+//! [`super::softmax`]): tract runs it inside the graph several times slower
+//! (`docs/performance.md`). Any other output name means
 //! probabilities (checked at load: they must lie in 0..1 and, for C = 3, sum to 1); a `logits`
 //! output with C = 3 that is already probabilities is refused (a graph ending in a softmax,
 //! whose softmax would be taken twice). C, s and the output's kind are read from the model at
@@ -19,6 +20,7 @@
 //! the binary ([`SHIPPED_MODEL`]).
 
 use super::resample::{to_chw, upsample_scores};
+pub use super::softmax::softmax_planes;
 use super::{Rgb, Segmenter};
 use tract_onnx::prelude::*;
 
@@ -224,7 +226,11 @@ impl OnnxSegmenter {
                 "output shape {shape:?}, expected [1, 3, H/s, W/s] (background, trunk, post) or [1, 1, H/s, W/s] (trunk)"
             ));
         }
-        let mut out: Vec<f32> = view.iter().copied().collect();
+        // One copy: a block copy when tract's output is contiguous (it is, for these graphs).
+        let mut out: Vec<f32> = match view.as_slice() {
+            Some(s) => s.to_vec(),
+            None => view.iter().copied().collect(),
+        };
         if out.iter().any(|x| !x.is_finite()) {
             return Err("the model gave a non-finite score (NaN or infinite)".into());
         }
@@ -255,38 +261,6 @@ fn probabilities_or_error(out: &[f32], classes: usize) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// Scores before the softmax, as `classes` channel planes one after another, turned into
-/// probabilities in place: for each pixel the softmax over the channels, or for one channel
-/// its sigmoid. A pixel's scores are shifted by their largest first, so no `exp` overflows.
-/// `libm`'s `expf`, not the C library's: called in a process right after tract, glibc's `expf`
-/// took 12–28 ms for the 82,944 scores of a 192×144 output (0.14–0.34 µs a call) on this
-/// machine's AVX-512 Xeon, against under 1 ms for libm's; and libm gives the same bits
-/// everywhere.
-pub fn softmax_planes(v: &mut [f32], classes: usize) {
-    if classes <= 1 {
-        for x in v.iter_mut() {
-            *x = 1.0 / (1.0 + libm::expf(-*x));
-        }
-        return;
-    }
-    let plane = v.len() / classes;
-    for i in 0..plane {
-        let m = (0..classes)
-            .map(|c| v[c * plane + i])
-            .fold(f32::MIN, f32::max);
-        let mut sum = 0.0;
-        for c in 0..classes {
-            let e = libm::expf(v[c * plane + i] - m);
-            v[c * plane + i] = e;
-            sum += e;
-        }
-        let k = 1.0 / sum;
-        for c in 0..classes {
-            v[c * plane + i] *= k;
-        }
-    }
 }
 
 impl Segmenter for OnnxSegmenter {

@@ -52,17 +52,25 @@ pub fn to_chw(rgb: &Rgb<'_>, w: u32, h: u32) -> Vec<f32> {
         return out;
     }
     let (tx, ty) = (taps(w, sw), taps(h, sh));
-    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
-        let (r0, r1) = (
-            &d[3 * y0 * sw..3 * (y0 + 1) * sw],
-            &d[3 * y1 * sw..3 * (y1 + 1) * sw],
-        );
+    // Each output row: its two source rows blended along x (channel planes of `w`), then the
+    // two blended rows along y; the same operations, in the same order, as one pixel at a time.
+    let along_x = |row: &[u8], dst: &mut [f32]| {
         for (x, &(x0, x1, ax)) in tx.iter().enumerate() {
+            let (p0, p1) = (&row[3 * x0..3 * x0 + 3], &row[3 * x1..3 * x1 + 3]);
             for c in 0..3 {
-                let p = |r: &[u8], x: usize| f32::from(r[3 * x + c]);
-                let top = p(r0, x0) + (p(r0, x1) - p(r0, x0)) * ax;
-                let bot = p(r1, x0) + (p(r1, x1) - p(r1, x0)) * ax;
-                out[c * plane + y * w + x] = (top + (bot - top) * ay) / 255.0;
+                let (a, b) = (f32::from(p0[c]), f32::from(p1[c]));
+                dst[c * w + x] = a + (b - a) * ax;
+            }
+        }
+    };
+    let (mut top, mut bot) = (vec![0f32; 3 * w], vec![0f32; 3 * w]);
+    for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+        along_x(&d[3 * y0 * sw..3 * (y0 + 1) * sw], &mut top);
+        along_x(&d[3 * y1 * sw..3 * (y1 + 1) * sw], &mut bot);
+        for c in 0..3 {
+            let dst = &mut out[c * plane + y * w..c * plane + (y + 1) * w];
+            for ((o, t), b) in dst.iter_mut().zip(&top[c * w..]).zip(&bot[c * w..]) {
+                *o = (t + (b - t) * ay) / 255.0;
             }
         }
     }
@@ -83,9 +91,39 @@ pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, o
     }
     for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
         let (r0, r1) = (&wide[y0 * w..(y0 + 1) * w], &wide[y1 * w..(y1 + 1) * w]);
-        for ((o, a), b) in out[y * w..(y + 1) * w].iter_mut().zip(r0).zip(r1) {
-            *o = ((a + (b - a) * ay).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        blend_row(r0, r1, ay, &mut out[y * w..(y + 1) * w]);
+    }
+}
+
+/// One output row of scores, `a + (b - a)·t` scaled to 0–255: clamped to 0..1, times 255,
+/// rounded half up (`(s·255 + 0.5)` truncated, as `as u8` would; a NaN gives 0). The
+/// truncation is written in float additions and bit operations, which the compiler runs on
+/// whole vectors (a float-to-integer conversion, with its saturation, it ran one value at a
+/// time: 1.5 ms for a 640×480 frame against 1.0 ms).
+fn blend_row(a: &[f32], b: &[f32], t: f32, out: &mut [u8]) {
+    const TWO_23: f32 = 8_388_608.0;
+    let score = |a: f32, b: f32| {
+        // Clamped to 0..1 by comparisons, which turn a NaN into 0 (as `as u8` does) and are
+        // one instruction each (`max`/`min`, with their NaN rules, take several).
+        let x = a + (b - a) * t;
+        let x = if x > 0.0 { x } else { 0.0 };
+        let v = if x < 1.0 { x } else { 1.0 } * 255.0 + 0.5;
+        // v + 2^23 holds the integer nearest to v in its last bits; one less if that is above v.
+        let s = v + TWO_23;
+        let nearest = s.to_bits() - TWO_23.to_bits();
+        (nearest - u32::from(s - TWO_23 > v)) as u8
+    };
+    // Blocks of 16: whole vectors in, one 16-byte store out.
+    let mut o = out.chunks_exact_mut(16);
+    let (mut ca, mut cb) = (a.chunks_exact(16), b.chunks_exact(16));
+    for ((o, a), b) in (&mut o).zip(&mut ca).zip(&mut cb) {
+        for ((o, a), b) in o.iter_mut().zip(a).zip(b) {
+            *o = score(*a, *b);
         }
+    }
+    let rest = o.into_remainder();
+    for ((o, a), b) in rest.iter_mut().zip(ca.remainder()).zip(cb.remainder()) {
+        *o = score(*a, *b);
     }
 }
 
@@ -134,6 +172,44 @@ mod tests {
     }
 
     #[test]
+    fn to_chw_gives_the_bits_of_the_blend_taken_one_pixel_at_a_time() {
+        // The resize as first written, one output value at a time.
+        fn per_pixel(rgb: &Rgb<'_>, w: usize, h: usize) -> Vec<f32> {
+            let (sw, sh) = (rgb.width as usize, rgb.height as usize);
+            let (tx, ty) = (taps(w, sw), taps(h, sh));
+            let mut out = vec![0.0f32; 3 * w * h];
+            for (y, &(y0, y1, ay)) in ty.iter().enumerate() {
+                for (x, &(x0, x1, ax)) in tx.iter().enumerate() {
+                    for c in 0..3 {
+                        let p = |y: usize, x: usize| f32::from(rgb.data[3 * (y * sw + x) + c]);
+                        let top = p(y0, x0) + (p(y0, x1) - p(y0, x0)) * ax;
+                        let bot = p(y1, x0) + (p(y1, x1) - p(y1, x0)) * ax;
+                        out[c * w * h + y * w + x] = (top + (bot - top) * ay) / 255.0;
+                    }
+                }
+            }
+            out
+        }
+        let (sw, sh) = (640usize, 480usize);
+        let data: Vec<u8> = (0..3 * sw * sh)
+            .map(|i| ((i as u64).wrapping_mul(2_654_435_761) >> 7) as u8)
+            .collect();
+        let rgb = Rgb {
+            width: sw as u32,
+            height: sh as u32,
+            data: &data,
+        };
+        for (w, h) in [(192, 144), (192, 112), (77, 31), (800, 600)] {
+            let (got, want) = (to_chw(&rgb, w, h), per_pixel(&rgb, w as usize, h as usize));
+            assert!(
+                got.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+        }
+    }
+
+    #[test]
     fn upsample_scores_keeps_levels_and_order() {
         let mut out = vec![0u8; 8 * 4];
         upsample_scores(&[0.5; 4], 2, 2, 8, 4, &mut out);
@@ -147,6 +223,47 @@ mod tests {
         // Out-of-range probabilities are clamped, not wrapped.
         upsample_scores(&[1.5, -0.5, 1.5, -0.5], 2, 2, 2, 2, &mut out[..4]);
         assert_eq!(&out[..4], &[255, 0, 255, 0]);
+        // A NaN scores 0, as `as u8` makes it.
+        upsample_scores(&[f32::NAN; 4], 2, 2, 2, 2, &mut out[..4]);
+        assert_eq!(&out[..4], &[0; 4]);
+    }
+
+    #[test]
+    fn blend_row_gives_the_bytes_of_a_plain_rounding_conversion() {
+        // Every score the blend can give near each of the 256 levels' edges, and a sweep.
+        let mut v: Vec<f32> = (0..=2_000_000).map(|i| i as f32 / 2_000_000.0).collect();
+        for k in 0..=255u32 {
+            let edge = (k as f32 + 0.5) / 255.0;
+            let mut x = edge;
+            for _ in 0..8 {
+                v.extend([x, -x]);
+                x = f32::from_bits(x.to_bits() - 1);
+            }
+            x = edge;
+            for _ in 0..8 {
+                v.push(x);
+                x = f32::from_bits(x.to_bits() + 1);
+            }
+        }
+        v.extend([
+            -1.0,
+            1.5,
+            2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -0.0,
+        ]);
+        // Blended with their neighbours (and with themselves), as the old code converted them.
+        let b: Vec<f32> = v.iter().skip(1).chain(&v[..1]).copied().collect();
+        let mut out = vec![0u8; v.len()];
+        for (a, b, t) in [(&v, &v, 0.25f32), (&v, &b, 0.25), (&v, &b, 0.7)] {
+            blend_row(a, b, t, &mut out);
+            for ((a, b), o) in a.iter().zip(b).zip(&out) {
+                let want = ((a + (b - a) * t).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+                assert_eq!(*o, want, "{a:e} {b:e} {t}");
+            }
+        }
     }
 
     #[test]
