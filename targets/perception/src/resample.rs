@@ -98,11 +98,11 @@ pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, o
 /// One output row of scores, `a + (b - a)·t` scaled to 0–255: clamped to 0..1, times 255,
 /// rounded half up (`(s·255 + 0.5)` truncated, as `as u8` would; a NaN gives 0). The
 /// truncation is written in float additions and bit operations, which the compiler runs on
-/// whole vectors (a float-to-integer conversion, with its saturation, it ran one value at a
-/// time: 1.5 ms for a 640×480 frame against 1.0 ms).
+/// whole vectors; the saturating `as u8` it ran one value at a time (the whole upsampling to
+/// 640×480: 1.40 ms that way, 1.18 ms this way; `docs/performance.md`).
 fn blend_row(a: &[f32], b: &[f32], t: f32, out: &mut [u8]) {
     const TWO_23: f32 = 8_388_608.0;
-    let score = |a: f32, b: f32| {
+    for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
         // Clamped to 0..1 by comparisons, which turn a NaN into 0 (as `as u8` does) and are
         // one instruction each (`max`/`min`, with their NaN rules, take several).
         let x = a + (b - a) * t;
@@ -111,19 +111,7 @@ fn blend_row(a: &[f32], b: &[f32], t: f32, out: &mut [u8]) {
         // v + 2^23 holds the integer nearest to v in its last bits; one less if that is above v.
         let s = v + TWO_23;
         let nearest = s.to_bits() - TWO_23.to_bits();
-        (nearest - u32::from(s - TWO_23 > v)) as u8
-    };
-    // Blocks of 16: whole vectors in, one 16-byte store out.
-    let mut o = out.chunks_exact_mut(16);
-    let (mut ca, mut cb) = (a.chunks_exact(16), b.chunks_exact(16));
-    for ((o, a), b) in (&mut o).zip(&mut ca).zip(&mut cb) {
-        for ((o, a), b) in o.iter_mut().zip(a).zip(b) {
-            *o = score(*a, *b);
-        }
-    }
-    let rest = o.into_remainder();
-    for ((o, a), b) in rest.iter_mut().zip(ca.remainder()).zip(cb.remainder()) {
-        *o = score(*a, *b);
+        *o = (nearest - u32::from(s - TWO_23 > v)) as u8;
     }
 }
 
@@ -201,10 +189,13 @@ mod tests {
         };
         for (w, h) in [(192, 144), (192, 112), (77, 31), (800, 600)] {
             let (got, want) = (to_chw(&rgb, w, h), per_pixel(&rgb, w as usize, h as usize));
+            let same = got
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
             assert!(
-                got.iter()
-                    .zip(&want)
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
+                same,
+                "{w}x{h}: the bits differ from the pixel-at-a-time blend"
             );
         }
     }

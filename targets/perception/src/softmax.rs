@@ -8,8 +8,9 @@
 //! `x ≤ 0` (each pixel's scores are shifted by their largest), and [`exp_nonpositive`] computes
 //! that without a branch, so that the compiler runs a whole row of pixels in vector registers.
 //! `libm`'s `expf`, called once a score, took 2.2 ms for the 82,944 scores of a 192×144 output
-//! on the project's AMD EPYC machine (a branch for each range of its argument, taken at random
-//! by the scores), about a ninth of the frame. [`exp_nonpositive`] is made of IEEE additions,
+//! on the project's AMD EPYC machine, about a ninth of the frame (probably its branches on the
+//! range of its argument, which the scores take at random; not measured, this VM has no
+//! branch counters). [`exp_nonpositive`] is made of IEEE additions,
 //! multiplications, one rounding to an integer and bit operations only (Rust never fuses them
 //! into FMAs), so it gives the same bits on every machine, as `libm` did.
 
