@@ -99,7 +99,7 @@ pub fn upsample_scores(prob: &[f32], ow: usize, oh: usize, w: usize, h: usize, o
 /// rounded half up (`(s·255 + 0.5)` truncated, as `as u8` would; a NaN gives 0). The
 /// truncation is written in float additions and bit operations, which the compiler runs on
 /// whole vectors; the saturating `as u8` it ran one value at a time (the whole upsampling to
-/// 640×480: 1.40 ms that way, 1.18 ms this way; `docs/performance.md`).
+/// 640×480: 1.40 ms that way, 1.23 ms this way; `docs/performance.md`).
 fn blend_row(a: &[f32], b: &[f32], t: f32, out: &mut [u8]) {
     const TWO_23: f32 = 8_388_608.0;
     for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
