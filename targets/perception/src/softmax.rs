@@ -10,9 +10,9 @@
 //! `libm`'s `expf`, called once a score, took 2.2 ms for the 82,944 scores of a 192×144 output
 //! on the project's AMD EPYC machine, about a ninth of the frame (probably its branches on the
 //! range of its argument, which the scores take at random; not measured, this VM has no
-//! branch counters). [`exp_nonpositive`] is made of IEEE additions,
-//! multiplications, one rounding to an integer and bit operations only (Rust never fuses them
-//! into FMAs), so it gives the same bits on every machine, as `libm` did.
+//! branch counters). [`exp_nonpositive`] is made of IEEE additions, multiplications,
+//! comparisons and bit operations only (Rust never fuses them into FMAs), so it gives the same
+//! bits on every machine, as `libm` did.
 
 /// Below this, [`exp_nonpositive`] is 0: `exp(-86)` = 4.4e-38 is the smallest value it gives,
 /// still a normal float (a subnormal result can be slow on some processors), and any smaller
@@ -41,7 +41,8 @@ pub fn exp_nonpositive(x: f32) -> f32 {
         0.166_666_65,
         0.5,
     ];
-    // NaN and positive arguments become 0 here (`max`/`min` return the other operand for NaN).
+    // Positive arguments and NaN give xc = 0 (`min` returns the other operand for a NaN); the
+    // last line then gives NaN its 0.
     #[expect(
         clippy::manual_clamp,
         reason = "clamp keeps a NaN; this must give a number"
