@@ -86,6 +86,8 @@ fn frame(c: &mut Criterion) {
     let logits: Vec<f32> = (0..3 * plane)
         .map(|i| ((i as u64).wrapping_mul(2_654_435_761) % 6001) as f32 / 100.0 - 30.0)
         .collect();
+    // Each iteration copies the 0.33 MB of scores first (the softmax works in place), so the
+    // figure includes that copy, tens of microseconds, before and after alike.
     c.bench_function(&format!("softmax_3x{ww}x{wh}"), |b| {
         b.iter(|| {
             let mut v = logits.clone();

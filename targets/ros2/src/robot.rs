@@ -42,7 +42,7 @@ pub enum Pace {
 }
 
 /// What a run of the robot did.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct RobotRun {
     /// The tasks against the truth.
     pub visits: Visits,
@@ -100,14 +100,7 @@ pub fn run(
     // The node's own goal, task and action endpoints need the same discovery of this side.
     std::thread::sleep(Duration::from_secs(2));
     let mut seen = Seen::default();
-    let mut run = RobotRun {
-        visits: Visits::default(),
-        goals: Vec::new(),
-        final_state: String::new(),
-        sim_s: 0.0,
-        republished: 0,
-        troubles: Troubles::default(),
-    };
+    let mut run = RobotRun::default();
     let mut sent = Sent::default();
     publish_pose(&e, &robot.pose(), &mut sent)?;
     settle(&e, &mut seen, &sent, pace, stop, &mut run, None)?;
@@ -156,7 +149,7 @@ pub fn run(
         }
     }
     run.visits = robot.visits();
-    run.goals = seen.goals.clone();
+    run.goals = std::mem::take(&mut seen.goals);
     run.final_state = seen
         .status
         .as_ref()
