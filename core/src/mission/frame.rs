@@ -22,7 +22,7 @@
 //! Retirement and the passing of vines use the row estimated by the frame before; without a
 //! row (searching) nothing retires.
 
-use super::machine::REASON_CAPACITY;
+use super::context::REASON_CAPACITY;
 use super::types::Reason;
 use crate::cluster::{ClusterError, Frontier, SkipReason, Trunk, TrunkId, TrunkTable, Visit};
 use crate::config::Config;

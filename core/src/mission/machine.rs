@@ -23,98 +23,21 @@
 //! path tests read. Resuming after a pause or sensor loss uses the history pattern: the
 //! `after_transition` hook remembers the last operational leaf state, and re-entering it
 //! re-issues its goal or task.
+//!
+//! The inputs and the context are defined in [`super::context`]. This module is longer than
+//! the project's 400 lines because statig builds the `State` enum from one `impl` block, so
+//! every state's handlers, entries and exits sit in that one block (about 400 lines).
 #![allow(missing_docs)] // Private module; the macro-generated State/Superstate are not exported.
 
+use super::context::{Ctx, Input, Node};
 use super::failsafe::{Action, Timers};
-use super::types::{Command, Commands, Reason, StateId};
-use crate::cluster::{SkipReason, TrunkId, TrunkTable, Visit};
-use crate::config::Config;
-use crate::correction::Correction;
-use crate::geometry::{Point2, Pose2};
-use crate::row::{self, RowEstimate};
+use super::types::{Command, Reason, StateId};
+use crate::cluster::{SkipReason, TrunkId, Visit};
+use crate::geometry::Point2;
+use crate::row;
 use crate::time::Instant;
 use crate::waypoint;
 use statig::prelude::*;
-
-/// A node of the state tree, for traces.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Node {
-    /// A leaf state.
-    State(StateId),
-    /// The superstate of everything but `EStopped`.
-    Live,
-    /// The superstate of the running mission.
-    Operational,
-}
-
-/// An entry or exit, in the order they happened during one step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Trace {
-    /// Entered a node.
-    Enter(Node),
-    /// Left a node.
-    Exit(Node),
-}
-
-pub use crate::config::{REASON_CAPACITY, TRACE_CAPACITY};
-
-/// The machine's inputs: the operator and robot events, plus the arbiter's decisions.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Input {
-    Tick,
-    Observed { depth_ok: bool },
-    Pose,
-    GoalReached,
-    GoalFailed,
-    TaskDone,
-    TaskFailed,
-    Start,
-    Pause,
-    Resume,
-    Reset,
-    EStop,
-    Failsafe(Action),
-}
-
-/// What the handlers work on besides the shared storage.
-pub struct Ctx<'a> {
-    pub now: Instant,
-    /// The robot's pose in the row frame.
-    pub robot: Pose2,
-    /// `odom → row`: goals go out in `odom`.
-    pub correction: &'a Correction,
-    pub cfg: &'a Config,
-    pub table: &'a mut TrunkTable,
-    pub row: &'a mut Option<RowEstimate>,
-    pub out: &'a mut Commands,
-    pub reasons: &'a mut heapless::Vec<Reason, REASON_CAPACITY>,
-    pub trace: &'a mut heapless::Vec<Trace, TRACE_CAPACITY>,
-}
-
-impl Ctx<'_> {
-    fn note(&mut self, r: Reason) {
-        // More than REASON_CAPACITY reasons in one step cannot happen (the frame's, the
-        // event's, one per failsafe round); a full list keeps the earliest.
-        let _ = self.reasons.push(r);
-    }
-    /// Sends `goal` (made in the row frame) in `odom`.
-    fn go_to(&mut self, goal: &waypoint::Goal) {
-        let g = goal.with_pose(self.correction.pose_to_odom(goal.pose));
-        self.emit(Command::GoTo(g));
-    }
-    fn emit(&mut self, c: Command) {
-        // A full queue counts the overflow itself; the command is dropped, never a panic.
-        let _ = self.out.push(c);
-    }
-    fn enter(&mut self, n: Node) {
-        let _ = self.trace.push(Trace::Enter(n));
-    }
-    fn exit(&mut self, n: Node) {
-        let _ = self.trace.push(Trace::Exit(n));
-    }
-}
 
 /// Shared storage: the timers the failsafe arbiter watches, and the resume history.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -33,13 +33,14 @@
 //! as the previous one and counted. Commands go into a queue of [`COMMAND_CAPACITY`]; no step
 //! emits more than ten, and an overflow is counted, never a panic. No allocation anywhere.
 
+mod context;
 pub mod failsafe;
 mod frame;
 mod machine;
 mod types;
 
+pub use context::{Node, REASON_CAPACITY, TRACE_CAPACITY, Trace};
 pub use frame::PASS_PER_STEP;
-pub use machine::{Node, REASON_CAPACITY, TRACE_CAPACITY, Trace};
 pub use types::{Command, Commands, Event, QueueFull, Reason, StateId, Status};
 
 use crate::cluster::{TrunkTable, Visit};
@@ -48,9 +49,10 @@ use crate::correction::{Correction, Outcome};
 use crate::geometry::Pose2;
 use crate::row::RowEstimate;
 use crate::time::Instant;
+use context::{Ctx, Input};
 use failsafe::Failsafe;
 use frame::Landmarks;
-use machine::{Ctx, Input, Mission};
+use machine::Mission;
 use statig::blocking::{IntoStateMachineExt, StateMachine};
 
 /// Counters of a navigator's life.
