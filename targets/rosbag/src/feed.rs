@@ -6,7 +6,7 @@
 //! before task, as the simulator's devices answer ([`crate::replay`]).
 
 use crate::decisions::Decisions;
-use crate::read::{PoseSample, Topics};
+use crate::index::{PoseSample, Topics};
 use crate::summary::Outcome;
 use vinepilot_core::mission::{Command, Event};
 use vinepilot_core::{Config, Instant, Navigator};

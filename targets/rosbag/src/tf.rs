@@ -2,8 +2,8 @@
 //! of transforms from the body frame to the camera's optical frame, composed), and the
 //! robot's pose at an image's stamp, interpolated between the two poses around it.
 
+use crate::index::{BagError, PoseSample, input};
 use crate::msgs::{Quaternion, TransformStamped, Vector3};
-use crate::read::{BagError, PoseSample, input};
 use vinepilot_core::Pose2;
 use vinepilot_core::geometry::{Frame, Transform, wrap_angle};
 
