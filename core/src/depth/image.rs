@@ -1,8 +1,10 @@
 //! The borrowed buffers that reliable depth reads ([`super`], the paper's Algorithm 2 and the
 //! robust mask median): a depth image in metres (`f32`) or in raw `u16` units with a scale, an
 //! instance mask (any non-zero pixel, or the pixels of one label of
-//! [`crate::instance::extract`]), the inclusive pixel rectangle, and the input errors. A
-//! constructor checks the buffer's length against `width·height`; after it returned `Ok`, no
+//! [`crate::instance::extract`]), the inclusive pixel rectangle, and the input errors; and the
+//! reads Algorithm 2's growing window makes of an image: the window round a pixel clipped to
+//! the image, the pixels of a rectangle (inside a mask, if given), and the ring a grown window
+//! adds to the one before it, so each pixel is read once. A constructor checks the buffer's length against `width·height`; after it returned `Ok`, no
 //! accessor panics on any pixel.
 
 /// Errors of depth estimation; all are input errors except [`DepthError::NoValidDepth`].

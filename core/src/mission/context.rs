@@ -1,8 +1,8 @@
 //! What the mission's state machine ([`super::machine`], the paper's higher-level control,
 //! Section III-A, Fig. 3) takes and works on: its inputs (the operator's and the robot's
 //! events and the failsafe arbiter's decisions), the context each handler gets (the time, the
-//! robot's pose in the row frame, the configuration, the trunk table and row, and the step's
-//! command queue, reasons and trace), and the trace's nodes. A full queue, reason list or
+//! robot's pose in the row frame, the `odom → row` correction, the configuration, the trunk
+//! table and row, and the step's command queue, reasons and trace), and the trace's nodes. A full queue, reason list or
 //! trace drops the newest entry, never panics: the queue counts its overflows, and the
 //! capacities are checked at compile time against the most one step can record
 //! (`mission/mod.rs`).

@@ -25,8 +25,10 @@
 //! re-issues its goal or task.
 //!
 //! The inputs and the context are defined in [`super::context`]. This module is longer than
-//! the project's 400 lines because statig builds the `State` enum from one `impl` block, so
-//! every state's handlers, entries and exits sit in that one block (about 400 lines).
+//! the project's 400 lines: statig builds the `State` enum from one `impl` block, so every
+//! state's handlers, entries and exits sit in that one block (about 400 lines), and the shared
+//! storage and the helpers the handlers call (selecting, skipping, retrying, issuing a goal)
+//! are kept beside it.
 #![allow(missing_docs)] // Private module; the macro-generated State/Superstate are not exported.
 
 use super::context::{Ctx, Input, Node};

@@ -1,6 +1,6 @@
 //! The directed line that the row estimation works with (paper, eq. (2) and Fig. 4, and the
 //! robust fit; [`super`]): a line on the `odom` ground plane with its anchor trunk and inlier
-//! count, the side of it a point lies on, and the pieces every row fit is made of. The
+//! count, the side of it a point lies on, and the pieces every row fit is made of: the
 //! confirmed trunks gathered on the stack, a total-least-squares fit (the principal axis of
 //! the points' 2×2 covariance, in closed form), orienting a direction along a reference,
 //! finishing a line (oriented, its origin at the anchor's projection, its inliers counted), and

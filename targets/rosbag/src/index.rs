@@ -2,9 +2,8 @@
 //! ([`BagError`]), one topic of a bag ([`TopicInfo`]), the topics to read ([`Topics`], the pose
 //! from [`PoseInput`]), and the [`Index`] one streaming pass finds: the poses, where each
 //! image is, the operator's presses, the camera info, the static transforms and a simulated
-//! recording's ground truth ([`Truth`]). These are the types of the old `read` module, with no
-//! reading: [`crate::read`] fills them, and re-exports them so that `read::Index` and the others
-//! name what they did.
+//! recording's ground truth ([`Truth`]). Types only, no reading: [`crate::read`] fills them,
+//! and re-exports them, so `read::Index` and the others name them too.
 
 use crate::msgs::{CameraInfo, TransformStamped};
 use vinepilot_core::Pose2;

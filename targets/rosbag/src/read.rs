@@ -4,8 +4,8 @@
 //! colour and depth image is (its stamp and size; the pixels are read in a second pass,
 //! [`crate::replay`]). Memory grows with the number of messages, not with the images.
 //!
-//! The streaming reader of the old `read` module; the types it fills ([`Index`], [`Topics`],
-//! [`BagError`] and the others) are defined in [`crate::index`] and re-exported here.
+//! This module reads; the types it fills ([`Index`], [`Topics`], [`BagError`] and the others)
+//! are defined in [`crate::index`] and re-exported here.
 
 use crate::cdr;
 use crate::index::input;

@@ -1,9 +1,9 @@
 //! `report.json` of `vinepilot bag` ([`BagReport`], schema `vinepilot.bag.v1`,
 //! `docs/report.md`): the types it is written as, the frames and why any was skipped, the
 //! goals with their stamps, the states with their reasons, the confirmed trunks and the tasks
-//! scored against a simulated recording's ground truth ([`GroundTruth`]). These are the types of
-//! the old `summary` module, with no gathering: [`crate::summary`] fills them, and re-exports
-//! them so that `summary::BagReport` and the others name what they did.
+//! scored against a simulated recording's ground truth ([`GroundTruth`]). Types only, no
+//! gathering: [`crate::summary`] fills them, and re-exports them, so `summary::BagReport` and
+//! the others name them too.
 
 use crate::index::TopicInfo;
 use serde::Serialize;

@@ -3,8 +3,8 @@
 //! skipped, the detections, the goals with their stamps, the states with their reasons, the
 //! confirmed trunks and the row.
 //!
-//! The gathering of the old `summary` module, and the score against a simulated recording's
-//! ground truth; the report's types are defined in [`crate::report`] and re-exported here.
+//! This module gathers the outcome and scores it against a simulated recording's ground
+//! truth; the report's types are defined in [`crate::report`] and re-exported here.
 
 use crate::index::{Index, TopicInfo, Topics};
 use crate::msgs::CameraInfo;
