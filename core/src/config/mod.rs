@@ -54,8 +54,7 @@ pub const TRACE_CAPACITY: usize = 16;
 pub const MAX_INSTANCES: usize = 16;
 
 /// Most provisional labels of the instance extraction's first pass, labels (a mask with more
-/// separate fragments is refused with `InstanceError::TooFragmented`; threshold or
-/// downsample it).
+/// fragments is refused with `InstanceError::TooFragmented`; threshold or downsample it).
 pub const MAX_PROVISIONAL: usize = 1024;
 
 /// Most observations one wire event carries (one camera frame's trunks; a frame sees at most

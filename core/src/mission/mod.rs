@@ -43,10 +43,10 @@ pub use context::{Node, REASON_CAPACITY, TRACE_CAPACITY, Trace};
 pub use frame::PASS_PER_STEP;
 pub use types::{Command, Commands, Event, QueueFull, Reason, StateId, Status};
 
-use crate::cluster::{TrunkTable, Visit};
+use crate::cluster::{TrunkId, TrunkTable, Visit};
 use crate::config::{COMMAND_CAPACITY, Config, ConfigError};
 use crate::correction::{Correction, Outcome};
-use crate::geometry::Pose2;
+use crate::geometry::{Point2, Pose2};
 use crate::row::RowEstimate;
 use crate::time::Instant;
 use context::{Ctx, Input};
@@ -335,6 +335,14 @@ impl Navigator {
     /// [`Navigator::table`] into `odom`.
     pub fn correction(&self) -> &Correction {
         &self.correction
+    }
+    /// Where trunk `id` of [`Navigator::table`] lies in `odom`, metres (its row-frame
+    /// position carried through [`Navigator::correction`]); `None` if the table holds no such
+    /// trunk. This is the point a [`Command::StartTask`] names for the arm.
+    pub fn trunk_in_odom(&self, id: TrunkId) -> Option<Point2> {
+        self.table
+            .get(id)
+            .map(|t| self.correction.to_odom(t.position()))
     }
     /// The current row estimate (row frame).
     pub fn row(&self) -> Option<&RowEstimate> {

@@ -4,9 +4,9 @@
 //! A log is [`LOG_MAGIC`] followed by frames ([`super::frame`]): frame 0 is a [`LogHeader`]
 //! (format version, the [`Config`] and its hash), frames 1, 2, … are [`LogRecord::Event`]s in
 //! the order the navigator was fed them, and the last is [`LogRecord::End`] with the event
-//! count, so a log cut anywhere, even between two frames, is known to be truncated. A command stream is [`COMMANDS_MAGIC`] followed by
-//! [`Downlink`] frames numbered from 0: one per step that produced commands, then one
-//! [`Downlink::Done`].
+//! count, so a log cut anywhere, even between two frames, is known to be truncated. A command
+//! stream is [`COMMANDS_MAGIC`] and then [`Downlink`] frames numbered from 0: one per step that
+//! produced commands, then one [`Downlink::Done`].
 //!
 //! [`Replay`] takes a log in pieces of any size ([`Replay::push`]), builds the navigator from
 //! the header, steps it on each event, and hands each encoded output frame to a sink. The first
@@ -55,8 +55,7 @@ impl LogHeader {
     }
 }
 
-/// CRC-32 of the configuration's postcard encoding (0 if it cannot be encoded, which a
-/// [`Config`] always can).
+/// CRC-32 of the configuration's postcard encoding (0 if it cannot be; a [`Config`] always can).
 pub fn config_hash(cfg: &Config) -> u32 {
     let mut buf = [0u8; 512];
     postcard::to_slice(cfg, &mut buf).map_or(0, |b| crc32(b))

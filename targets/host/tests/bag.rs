@@ -2,20 +2,16 @@
 //! the navigator run on that recording give the trial's own command stream, byte for byte,
 //! and reach every vine; and every bad recording is a one-line error with exit code 2.
 
+mod common;
+use common::vinepilot;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use vinepilot::vplog::{compare, replay};
 use vinepilot_core::Pose2;
 use vinepilot_rosbag::msgs::{CameraInfo, Image, Time};
 use vinepilot_rosbag::topics;
 use vinepilot_rosbag::write::{BagWriter, camera_info, header, mount_message, odometry_message};
-
-fn vinepilot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vinepilot"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 /// A fresh folder under cargo's target/tmp: `cargo xtask ci` then reads the MCAPs the round
 /// trip wrote with the Python readers (`tests/readers/check_mcap.py`).

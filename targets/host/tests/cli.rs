@@ -1,13 +1,8 @@
 //! The command line: bad scenario input is a one-line error with file, line and column and exit
 //! code 2; a good run writes both files.
-use std::process::Command;
 
-fn vinepilot(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vinepilot"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+mod common;
+use common::vinepilot;
 
 /// A scratch folder for one test, removed when it is dropped (the test passed or failed).
 fn scratch(name: &str) -> tempfile::TempDir {

@@ -1,5 +1,6 @@
 //! `vinepilot detect` on a synthetic RGB-D frame with two red balls, and its bad-input errors.
 
+mod common;
 #[path = "detect/support.rs"]
 mod support;
 use support::{red, red_trunks, scene, scratch, vinepilot, write_npy};

@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use vinepilot::vplog::{decode_commands, replay};
 use vinepilot_core::wire::Downlink;
 
+mod common;
 #[path = "ros2/support.rs"]
 mod support;
 use support::{

@@ -2,20 +2,15 @@
 //! the live run gave, `sim --record` + `replay` work from the command line, and each corrupted
 //! log in `tests/fixtures/logs/` is a one-line error with exit code 2.
 
+mod common;
+use common::vinepilot;
+
 use std::path::Path;
-use std::process::Command;
 use vinepilot::run::{config_for, trial_seed};
 use vinepilot::scenario::Scenario;
 use vinepilot::sim::{run_trial, run_trial_recorded};
 use vinepilot::vplog::{Recorder, compare, decode_commands, replay};
 use vinepilot_core::wire::Downlink;
-
-fn vinepilot(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vinepilot"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 #[test]
 fn the_replay_of_a_recorded_trial_is_the_live_run() {

@@ -83,10 +83,7 @@ impl Feed<'_> {
                     self.task = Some(t_us);
                     self.out.tasks_started += 1;
                     // Where the trunk is in `odom`, for the ground truth's score.
-                    self.task_at = self.nav.table().get(id).map(|tr| {
-                        let p = self.nav.correction().to_odom(tr.position());
-                        [p.x, p.y]
-                    });
+                    self.task_at = self.nav.trunk_in_odom(id).map(|p| [p.x, p.y]);
                 }
                 Command::AbortTask => self.task = None,
                 Command::Status(s) => {

@@ -157,13 +157,12 @@ impl Ledger {
         let (truth_pose, odom) = (walker.truth, walker.odom);
         let at = odom_to_world((g.pose.x as f64, g.pose.y as f64), truth_pose, odom);
         let yaw = g.pose.yaw as f64 + (truth_pose.yaw_rad - odom.yaw_rad);
-        let trunk = nav
-            .table()
-            .get(id)
-            .map(|t| nav.correction().to_odom(t.position()))
-            .unwrap_or_default();
-        let tw = odom_to_world((trunk.x as f64, trunk.y as f64), truth_pose, odom);
-        let vine = nearest_target(truth, tw, gate_m);
+        // A goal's trunk is in the table when the goal is made; were it not, the goal would
+        // be matched to no vine rather than to the one nearest a made-up point.
+        let vine = nav.trunk_in_odom(id).and_then(|trunk| {
+            let tw = odom_to_world((trunk.x as f64, trunk.y as f64), truth_pose, odom);
+            nearest_target(truth, tw, gate_m)
+        });
         self.goal_of.entry(id.0).or_insert(GoalRecord {
             trunk: id.0,
             goal: SimPose::new(at.0, at.1, yaw),

@@ -1,7 +1,11 @@
-//! What the command-line tests share: running the binary under a watchdog.
+//! What the command-line tests share: the binary, run to its end or under a watchdog.
+//!
+//! Each test binary that declares `mod common;` uses a part of this module, so the unused
+//! rest is allowed rather than warned about in each.
+#![allow(dead_code, reason = "each test binary uses a part of the shared tools")]
 
 use std::ffi::OsStr;
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// The `vinepilot` binary under test.
@@ -9,24 +13,37 @@ pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_vinepilot")
 }
 
+/// Runs the binary with `args` to its end and returns its status and output.
+pub fn vinepilot(args: &[&str]) -> Output {
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Waits for `child` (its stdout and stderr piped) for at most `limit`: `Ok` with its output
+/// if it ended, `Err` with what it wrote if it ran past `limit` and was killed.
+pub fn wait_within(mut child: Child, limit: Duration) -> Result<Output, Output> {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return Ok(child.wait_with_output().expect("output"));
+        }
+        if start.elapsed() > limit {
+            child.kill().expect("kill");
+            return Err(child.wait_with_output().expect("reap"));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Runs the binary with `args`; `None` if it ran past `limit` (it is then killed).
 pub fn run_within<S: AsRef<OsStr>>(args: &[S], limit: Duration) -> Option<Output> {
-    let mut child = Command::new(bin())
+    let child = Command::new(bin())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("the binary runs");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return Some(child.wait_with_output().expect("output"));
-        }
-        if start.elapsed() > limit {
-            child.kill().expect("kill");
-            child.wait().expect("reap");
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_within(child, limit).ok()
 }

@@ -3,14 +3,8 @@
 //! NumPy writes it, and the colour segmenter's trunks of a frame painted in the lab's red.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-pub fn vinepilot(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vinepilot"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+pub use crate::common::vinepilot;
 
 /// A scratch folder for one test, removed when it is dropped (the test passed or failed).
 pub fn scratch(name: &str) -> tempfile::TempDir {

@@ -7,14 +7,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use vinepilot::vplog::{decode_commands, replay};
 use vinepilot_core::mission::Command as Cmd;
 use vinepilot_core::wire::Downlink;
 
-pub fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_vinepilot")
-}
+pub use crate::common::bin;
 
 pub fn dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ros2-{name}"));
@@ -56,20 +54,13 @@ pub fn ok(o: &Output, what: &str) {
 }
 
 /// Waits for `child` at most `limit`; kills it and fails past that.
-pub fn wait(mut child: Child, limit: Duration, what: &str) -> Output {
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > limit {
-            child.kill().ok();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "{what} ran past {limit:?}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    child.wait_with_output().unwrap()
+pub fn wait(child: Child, limit: Duration, what: &str) -> Output {
+    crate::common::wait_within(child, limit).unwrap_or_else(|o| {
+        panic!(
+            "{what} ran past {limit:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        )
+    })
 }
 
 /// Sends SIGINT (the node's clean stop).

@@ -188,10 +188,7 @@ impl Brain {
                 Command::StartTask(id) => {
                     self.counts.tasks_out += 1;
                     // The trunk's estimate in `odom` goes in the status, for the arm's side.
-                    self.counts.task_trunk = self.nav.table().get(id).map(|tr| {
-                        let p = self.nav.correction().to_odom(tr.position());
-                        [p.x, p.y]
-                    });
+                    self.counts.task_trunk = self.nav.trunk_in_odom(id).map(|p| [p.x, p.y]);
                     self.task = Some((t_us, self.counts.tasks_out));
                     self.out.push(Out::CallTask(self.counts.tasks_out));
                 }
