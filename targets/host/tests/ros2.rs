@@ -177,20 +177,15 @@ fn bad_messages_are_counted_in_the_status_and_never_crash_the_node() {
     let goals = me
         .create_subscription::<vinepilot_rosbag::msgs::PoseStamped>(&t, None)
         .unwrap();
-    let found = smol::block_on(smol::future::or(
-        async {
-            colour.wait_for_subscription(&me).await;
-            odom.wait_for_subscription(&me).await;
-            info.wait_for_subscription(&me).await;
-            status.wait_for_publisher(&me).await;
-            goals.wait_for_publisher(&me).await;
-            true
-        },
-        async {
-            smol::Timer::after(Duration::from_secs(30)).await;
-            false
-        },
-    ));
+    let ends = (&colour, &odom, &info, &status, &goals, &me);
+    let found = dds::discovered(Duration::from_secs(30), move || async move {
+        let (colour, odom, info, status, goals, me) = ends;
+        colour.wait_for_subscription(me).await;
+        odom.wait_for_subscription(me).await;
+        info.wait_for_subscription(me).await;
+        status.wait_for_publisher(me).await;
+        goals.wait_for_publisher(me).await;
+    });
     assert!(found, "the node was not discovered");
     std::thread::sleep(Duration::from_secs(1));
     let cam = vinepilot_core::camera::Intrinsics::new(200.0, 200.0, 32.0, 24.0, 64, 48).unwrap();

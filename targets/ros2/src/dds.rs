@@ -1,6 +1,6 @@
-//! What both ends share on DDS: the participant and node on a domain, the QoS profiles (ROS 2's
-//! sensor-data, reliable and latched profiles), and topic, service and action names made from
-//! absolute ROS 2 names.
+//! What both ends share on DDS: the participant and node on a domain, the wait for the other
+//! end's discovery, the QoS profiles (ROS 2's sensor-data, reliable and latched profiles), and
+//! topic, service and action names made from absolute ROS 2 names.
 
 use crate::params::split_name;
 use ros2_client::dds::rustdds::Topic;
@@ -10,6 +10,11 @@ use ros2_client::{
     QosProfile, ServiceTypeName,
 };
 use std::fmt::Debug;
+use std::future::Future;
+use std::time::{Duration, Instant};
+
+/// How often [`discovered`] makes its waits afresh, seconds of wall time.
+pub const DISCOVERY_RECHECK_S: f64 = 0.25;
 
 /// A DDS error as one line naming what was being done.
 pub fn err<E: Debug>(what: &str) -> impl Fn(E) -> String + '_ {
@@ -60,6 +65,46 @@ pub fn node(domain: u16, name: &str) -> Result<Node, String> {
         })
         .map_err(|e| format!("cannot start the spinner thread: {e}"))?;
     Ok(node)
+}
+
+/// Whether the discovery waits that `round` makes (ros2-client's `wait_for_subscription`,
+/// `wait_for_publisher`, `wait_for_service`) all resolve within `limit` of wall time.
+///
+/// ros2-client 0.12 tells a waiting future of new matches through a channel of 8 events sent
+/// with `try_send`, and the future looks at its matches again only on an event of its own
+/// kind. In a burst of discovery (a node with a dozen endpoints) the channel can be full when
+/// the one match it waits for comes in, and that wait never resolves. A wait looks at the
+/// matches when it is made, so `round` is called again every [`DISCOVERY_RECHECK_S`].
+pub fn discovered<F, Fut>(limit: Duration, mut round: F) -> bool
+where
+    F: FnMut() -> Fut,
+    Fut: Future<Output = ()>,
+{
+    let began = Instant::now();
+    loop {
+        let waits = round();
+        let done = smol::block_on(smol::future::or(
+            async {
+                waits.await;
+                true
+            },
+            async {
+                smol::Timer::after(Duration::from_secs_f64(DISCOVERY_RECHECK_S)).await;
+                false
+            },
+        ));
+        if done {
+            return true;
+        }
+        if began.elapsed() >= limit {
+            return false;
+        }
+    }
+}
+
+/// Whether `wait` (one of ros2-client's discovery waits, just made) has resolved already.
+pub fn matched(wait: impl Future<Output = ()>) -> bool {
+    smol::block_on(smol::future::poll_once(wait)).is_some()
 }
 
 /// A `Name` from an absolute ROS 2 name.

@@ -76,25 +76,33 @@ pub fn run(
         .map_err(err("tf_static"))?;
     tf_pub.publish(mount).map_err(err("tf_static"))?;
     // Discovery: the node's readers and writers found (wall time, before the first step).
-    let wait = async {
-        e.colour.wait_for_subscription(&node).await;
-        e.odom.wait_for_subscription(&node).await;
-        e.status.wait_for_publisher(&node).await;
-        e.start.wait_for_service(&node).await;
-    };
-    let found = smol::block_on(smol::future::or(
-        async {
-            wait.await;
-            true
+    let (ends, me) = (&e, &node);
+    let found = dds::discovered(
+        Duration::from_secs_f64(LOCKSTEP_TIMEOUT_S),
+        move || async move {
+            ends.colour.wait_for_subscription(me).await;
+            ends.odom.wait_for_subscription(me).await;
+            ends.status.wait_for_publisher(me).await;
+            ends.start.wait_for_service(me).await;
         },
-        async {
-            smol::Timer::after(Duration::from_secs_f64(LOCKSTEP_TIMEOUT_S)).await;
-            false
-        },
-    ));
+    );
     if !found {
+        // What was found, to tell a node that is not there from one half discovered.
+        let p = crate::params::Params::default();
+        let service = if dds::matched(e.start.wait_for_service(&node)) {
+            "found"
+        } else {
+            "not found"
+        };
         return Err(format!(
-            "no vinepilot node found on DDS domain {domain} within {LOCKSTEP_TIMEOUT_S} s (is `vinepilot node` running with the same --domain-id?)"
+            "no vinepilot node found on DDS domain {domain} within {LOCKSTEP_TIMEOUT_S} s (is `vinepilot node` running with the same --domain-id?): readers of {} {}, of {} {}; writers of {} {}; the service {}/start {service}",
+            p.colour_topic,
+            e.colour.get_subscription_count(&node),
+            p.odom_topic,
+            e.odom.get_subscription_count(&node),
+            p.status_topic,
+            e.status.get_publisher_count(&node),
+            p.operator_namespace,
         ));
     }
     // The node's own goal, task and action endpoints need the same discovery of this side.
