@@ -95,8 +95,8 @@ struct Explored {
 /// Runs `seq` in world `kind` and checks every invariant after each step.
 fn check(kind: u8, seq: &[Stim], explored: &RefCell<Explored>) -> Result<(), TestCaseError> {
     let (trunks, start) = world(kind);
-    let mut h = Harness::with_trunks(model_config(), trunks.clone(), start);
-    let mut books = Books::new(trunks, h.nav.config().cluster.gate_radius_m);
+    let mut h = Harness::with_trunks(model_config(), trunks, start);
+    let mut books = Books::default();
     for (i, &stim) in seq.iter().enumerate() {
         let before = h.state();
         let gone_before = (

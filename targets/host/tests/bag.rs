@@ -3,24 +3,15 @@
 //! and reach every vine; and every bad recording is a one-line error with exit code 2.
 
 mod common;
-use common::vinepilot;
+use common::{target_dir, vinepilot};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 use vinepilot::vplog::{compare, replay};
 use vinepilot_core::Pose2;
 use vinepilot_rosbag::msgs::{CameraInfo, Image, Time};
 use vinepilot_rosbag::topics;
 use vinepilot_rosbag::write::{BagWriter, camera_info, header, mount_message, odometry_message};
-
-/// A fresh folder under cargo's target/tmp: `cargo xtask ci` then reads the MCAPs the round
-/// trip wrote with the Python readers (`tests/readers/check_mcap.py`).
-fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bag-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn ok(o: &Output, what: &str) {
     assert!(
@@ -37,7 +28,7 @@ fn json(p: &Path) -> serde_json::Value {
 
 #[test]
 fn a_trial_run_again_from_its_own_bag_gives_the_same_commands_and_visits_every_vine() {
-    let d = dir("round-trip");
+    let d = target_dir("bag-round-trip");
     let s = |p: &str| d.join(p).to_str().unwrap().to_string();
     let sim = vinepilot(&[
         "sim",
@@ -132,7 +123,7 @@ fn a_bag_written_by_rosbags_is_read_and_processed() {
     // static mount.
     let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/bags/rosbags-fixture/rosbags-fixture.mcap");
-    let d = dir("rosbags");
+    let d = target_dir("bag-rosbags");
     let o = vinepilot(&[
         "bag",
         fixture.to_str().unwrap(),
@@ -299,7 +290,7 @@ fn bag_report(path: &Path, out: &Path, what: &str) -> serde_json::Value {
 
 #[test]
 fn a_small_recording_runs_and_every_bad_one_is_a_one_line_error() {
-    let d = dir("bad");
+    let d = target_dir("bag-bad");
     let good = d.join("good.mcap");
     small_bag(&good, &Parts::default());
     let r = bag_report(&good, &d.join("ok"), "a small recording");

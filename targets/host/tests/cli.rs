@@ -2,19 +2,11 @@
 //! code 2; a good run writes both files.
 
 mod common;
-use common::vinepilot;
-
-/// A scratch folder for one test, removed when it is dropped (the test passed or failed).
-fn scratch(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("vinepilot-cli-{name}-"))
-        .tempdir()
-        .expect("a scratch folder")
-}
+use common::{scratch, vinepilot};
 
 #[test]
 fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
-    let tmp = scratch("bad");
+    let tmp = scratch("cli-bad");
     let d = tmp.path();
     let cases = [
         (
@@ -66,7 +58,7 @@ fn bad_scenarios_are_one_line_errors_with_exit_code_2() {
 
 #[test]
 fn a_run_writes_the_report_and_the_map() {
-    let tmp = scratch("good");
+    let tmp = scratch("cli-good");
     let d = tmp.path();
     let out = vinepilot(&[
         "sim",
@@ -103,7 +95,7 @@ fn a_run_writes_the_report_and_the_map() {
 /// names what was wrong; nothing panics.
 #[test]
 fn every_subcommand_refuses_a_bad_input_with_one_line_and_exit_code_2() {
-    let tmp = scratch("every");
+    let tmp = scratch("cli-every");
     let d = tmp.path();
     let missing = d.join("missing.png");
     let m = missing.to_str().unwrap();

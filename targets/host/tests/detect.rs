@@ -7,7 +7,7 @@ use support::{red, red_trunks, scene, scratch, vinepilot, write_npy};
 
 #[test]
 fn finds_both_balls_with_their_depth_and_position() {
-    let tmp = scratch("ok");
+    let tmp = scratch("detect-ok");
     let d = tmp.path();
     let (r, dp, c) = scene(d);
     let out = d.join("out");
@@ -79,7 +79,7 @@ fn finds_both_balls_with_their_depth_and_position() {
 
 #[test]
 fn bad_inputs_are_clear_errors_with_exit_code_2() {
-    let tmp = scratch("bad");
+    let tmp = scratch("detect-bad");
     let d = tmp.path();
     let (r, dp, c) = scene(d);
     let (r, dp, c) = (
@@ -166,7 +166,7 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
 
 #[test]
 fn float_depth_in_metres_gives_the_same_trunks_as_16_bit_millimetres() {
-    let tmp = scratch("npy");
+    let tmp = scratch("detect-npy");
     let d = tmp.path();
     let (r, dp, c) = scene(d);
     let mm = image::open(&dp).unwrap().into_luma16();
@@ -232,7 +232,7 @@ fn float_depth_in_metres_gives_the_same_trunks_as_16_bit_millimetres() {
 
 #[test]
 fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
-    let tmp = scratch("badmodel");
+    let tmp = scratch("detect-badmodel");
     let d = tmp.path();
     let (r, dp, c) = scene(d);
     let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
@@ -290,7 +290,7 @@ fn models_that_do_not_fit_are_clear_errors_with_exit_code_2() {
 
 #[test]
 fn detect_runs_a_yolo_export() {
-    let tmp = scratch("yolo");
+    let tmp = scratch("detect-yolo");
     let d = tmp.path();
     let (r, dp, c) = scene(d);
     let out = d.join("out");

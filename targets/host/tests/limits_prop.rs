@@ -86,13 +86,6 @@ prop_compose! {
 }
 
 /// A scratch folder for one test, removed when it is dropped (the test passed or failed).
-fn scratch(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("vinepilot-prop-{name}-"))
-        .tempdir()
-        .expect("a scratch folder")
-}
-
 fn cases(default: u32) -> u32 {
     std::env::var("PROPTEST_CASES")
         .ok()
@@ -105,7 +98,7 @@ proptest! {
 
     #[test]
     fn a_scenario_runs_or_is_refused_as_the_reader_says(text in scenario()) {
-        let tmp = scratch("sc");
+        let tmp = common::scratch("prop-sc");
         let d = tmp.path();
         let file = d.join("p.toml");
         std::fs::write(&file, &text).unwrap();
@@ -153,7 +146,7 @@ proptest! {
         cx in around(0.0, 64.0), cy in around(0.0, 48.0),
         yaml in any::<bool>(),
     ) {
-        let tmp = scratch("cam");
+        let tmp = common::scratch("prop-cam");
         let d = tmp.path();
         frame(d);
         let k = [t(fx), "0".into(), t(cx), "0".into(), t(fy), t(cy), "0".into(), "0".into(), "1".into()];

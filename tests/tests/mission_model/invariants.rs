@@ -31,11 +31,8 @@ pub struct Step<'a> {
 }
 
 /// What one sequence has seen so far.
+#[derive(Default)]
 pub struct Books {
-    /// The true trunks and the table's gate radius (m): a table trunk is of the true trunk
-    /// nearest it within the gate.
-    trunks: Vec<Point2>,
-    gate_m: f32,
     goal_out: bool,
     task_out: bool,
     /// Per confirmed table trunk: its visit and its place in `odom` at the last step.
@@ -51,39 +48,12 @@ pub struct Books {
 }
 
 impl Books {
-    pub fn new(trunks: Vec<Point2>, gate_m: f32) -> Self {
-        Self {
-            trunks,
-            gate_m,
-            goal_out: false,
-            task_out: false,
-            visits: BTreeMap::new(),
-            where_is: BTreeMap::new(),
-            done: BTreeSet::new(),
-            retired_done: BTreeSet::new(),
-            goal_trunk: BTreeMap::new(),
-            passed: 0,
-        }
-    }
-
     /// Forgets which true trunks were done with, retired and given goals: a new row began, or
     /// an undetected odometry jump left the navigator unable to know the trunks it sees.
     pub fn forget_truth(&mut self) {
         self.done.clear();
         self.retired_done.clear();
         self.goal_trunk.clear();
-    }
-
-    /// The true trunk of a point `p` of `odom`, if one lies within the gate of it.
-    fn truth_of(&self, h: &Harness, p: Point2) -> Option<usize> {
-        let world = Point2::new(p.x - h.odom_offset.x, p.y - h.odom_offset.y);
-        self.trunks
-            .iter()
-            .enumerate()
-            .map(|(i, q)| (i, q.distance(world)))
-            .filter(|(_, d)| *d <= self.gate_m)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, _)| i)
     }
 
     /// Invariants 2, 5 (which trunks the step's `Status`es report skipped: returned), 6, 8
@@ -105,7 +75,7 @@ impl Books {
                     prop_assert!(!self.task_out, "GoTo while a task is running: {}", at());
                     self.goal_out = true;
                     if let Some(id) = g.trunk
-                        && let Some(w) = h.nav.trunk_in_odom(id).and_then(|p| self.truth_of(h, p))
+                        && let Some(w) = h.nav.trunk_in_odom(id).and_then(|p| truth_of(h, p))
                     {
                         self.one_goal_trunk(w, id.0, at)?;
                     }
@@ -221,7 +191,7 @@ impl Books {
             self.vanished(h, s, id, old)?;
         }
         for t in table.confirmed() {
-            let Some(w) = self.truth_of(h, h.nav.correction().to_odom(t.position())) else {
+            let Some(w) = truth_of(h, h.nav.correction().to_odom(t.position())) else {
                 continue;
             };
             if t.visit() == Visit::Pending {
@@ -274,7 +244,7 @@ impl Books {
             );
         }
         if old != Visit::Pending
-            && let Some(w) = self.truth_of(h, p)
+            && let Some(w) = truth_of(h, p)
         {
             self.retired_done.insert(w);
         }
@@ -331,4 +301,18 @@ fn row_done_with_none_ahead(h: &Harness, s: &Step) -> Result<(), TestCaseError> 
         (s.at)()
     );
     Ok(())
+}
+
+/// The true trunk (of the harness's world) of a point `p` of `odom`, if one lies within
+/// the table's gate radius of it.
+fn truth_of(h: &Harness, p: Point2) -> Option<usize> {
+    let world = Point2::new(p.x - h.odom_offset.x, p.y - h.odom_offset.y);
+    let gate_m = h.nav.config().cluster.gate_radius_m;
+    h.trunks
+        .iter()
+        .enumerate()
+        .map(|(i, q)| (i, q.distance(world)))
+        .filter(|(_, d)| *d <= gate_m)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
 }

@@ -1,10 +1,12 @@
-//! What the command-line tests share: the binary, run to its end or under a watchdog.
+//! What the command-line tests share: the binary, run to its end or under a watchdog, and
+//! the folders a test writes in.
 //!
 //! Each test binary that declares `mod common;` uses a part of this module, so the unused
 //! rest is allowed rather than warned about in each.
 #![allow(dead_code, reason = "each test binary uses a part of the shared tools")]
 
 use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -46,4 +48,24 @@ pub fn run_within<S: AsRef<OsStr>>(args: &[S], limit: Duration) -> Option<Output
         .spawn()
         .expect("the binary runs");
     wait_within(child, limit).ok()
+}
+
+/// A scratch folder `vinepilot-{name}-…` in the system's temporary folder, removed when it is
+/// dropped (the test passed or failed).
+pub fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("vinepilot-{name}-"))
+        .tempdir()
+        .expect("a scratch folder")
+}
+
+/// The folder `name` under cargo's target/tmp, emptied: it stays after the test, for what
+/// reads it afterwards (`cargo xtask ci`'s Python readers and its QEMU replay).
+pub fn target_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    if d.exists() {
+        std::fs::remove_dir_all(&d).expect("empty the test's folder");
+    }
+    std::fs::create_dir_all(&d).expect("make the test's folder");
+    d
 }

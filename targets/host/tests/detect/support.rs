@@ -4,15 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-pub use crate::common::vinepilot;
-
-/// A scratch folder for one test, removed when it is dropped (the test passed or failed).
-pub fn scratch(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("vinepilot-detect-{name}-"))
-        .tempdir()
-        .expect("a scratch folder")
-}
+pub use crate::common::{scratch, vinepilot};
 
 /// 64x48: grey background at 3 m; a red ball in columns 10..=17, rows 20..=35 at 1.5 m; another
 /// in columns 40..=47, rows 15..=40 at 2 m. Camera fx = fy = 50 px, principal point (32, 24).

@@ -15,12 +15,7 @@ use vinepilot_core::wire::Downlink;
 pub use crate::common::bin;
 
 pub fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ros2-{name}"));
-    if d.exists() {
-        std::fs::remove_dir_all(&d).unwrap();
-    }
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::target_dir(&format!("ros2-{name}"))
 }
 
 /// Fails unless this process is inside a namespace whose only interface is loopback (so no
